@@ -1,0 +1,580 @@
+"""CompiledProblem: a Problem turned into scaled CasADi Functions and solver factories.
+
+Compile once, solve many times. Everything a driver needs is here:
+
+* ``model(x, p) -> (f, g, y, r)``: objectives, constraints, outputs and equation residuals in
+  user units, and its mapped (batch) versions for populations, designs and sweeps;
+* the scaled NLP ``z -> x = offset + span * z`` (bounded variables land in [0, 1]) with the
+  objective divided by its magnitude at a reference point and each constraint by its limit;
+* cached ``nlpsol`` objects per (method, objective, epsilon-rows, history) so repeated starts,
+  sweep points and generations reuse one solver.
+
+Drivers never look inside a :class:`~optdesign.problem.Problem`; they take this object.
+"""
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .errors import InputError
+from .problem import Problem
+
+METHODS = ("sqp", "ipopt", "slsqp")
+FEAS_TOL = 1e-6  # max scaled constraint violation for an answer to count as feasible
+KKT_TOL = 1e-6  # scaled Lagrangian-gradient norm accepted as converged after a benign stop
+_BENIGN_STOPS = {"Search_Direction_Becomes_Too_Small", "Solved_To_Acceptable_Level"}
+
+
+@dataclass
+class RawSolve:
+    """What one NLP solve returns, in user units (filled by :meth:`CompiledProblem.solve_nlp`)."""
+
+    x: np.ndarray
+    z: np.ndarray
+    f_scaled: float
+    solver_success: bool
+    status: str
+    nit: int
+    nfev: int
+    wall_time: float
+    lam_g: np.ndarray | None = None
+    lam_x: np.ndarray | None = None
+    history: list[dict] = field(default_factory=list)
+    kkt: float = float("nan")
+
+
+class _IterationRecorder(ca.Callback):
+    """nlpsol iteration callback that stores (z, f_scaled, g_scaled) at every iterate."""
+
+    def __init__(self, nx: int, ng: int, npar: int):
+        ca.Callback.__init__(self)
+        self.nx, self.ng, self.npar = nx, ng, npar
+        self.records: list[tuple[np.ndarray, float, np.ndarray]] = []
+        self.construct("iteration_recorder", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity.dense(self.npar)
+
+    def eval(self, arg):
+        self.records.append((np.array(arg[0], float).ravel(), float(arg[1]), np.array(arg[2], float).ravel()))
+        return [0]
+
+
+def _quiet_options(method: str, verbose: bool) -> dict:
+    if method == "sqp":
+        qp = {"printLevel": "tabular" if verbose else "none", "error_on_fail": False}
+        return {
+            "qpsol": "qpoases", "qpsol_options": qp, "error_on_fail": False,
+            "print_header": verbose, "print_iteration": verbose, "print_status": verbose,
+            "print_time": verbose, "max_iter": 100,
+        }
+    if method == "ipopt":
+        return {
+            "ipopt.print_level": 5 if verbose else 0, "print_time": verbose, "ipopt.sb": "yes",
+            "error_on_fail": False, "ipopt.max_iter": 500,
+        }
+    raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+
+
+def _finite_or(value: float, default: float) -> float:
+    return value if math.isfinite(value) else default
+
+
+class CompiledProblem:
+    """A :class:`Problem` compiled into scaled CasADi Functions; build with :func:`compile`.
+
+    Parameters
+    ----------
+    problem : Problem
+    scaling : bool
+        Scale variables to O(1), the objective by its magnitude at a reference point and the
+        constraints by their limits. ``False`` exists to show why scaling matters.
+    """
+
+    def __init__(self, problem: Problem, scaling: bool = True):
+        if not isinstance(problem, Problem):
+            raise InputError(f"expected an od.Problem, got {type(problem).__name__}")
+        if not problem.variables:
+            raise InputError(f"problem {problem.name!r} declares no variables; add p.variable(...)")
+        self.problem = problem
+        self.name = problem.name
+        self.kind = problem.kind
+        self.scaling = bool(scaling)
+        self.variable_names = problem.variable_names
+        self.parameter_names = problem.parameter_names
+        self.objective_names = [o.name for o in problem.objectives]
+        self.senses = [o.sense for o in problem.objectives]
+        self.constraint_names = [c.name for c in problem.constraints]
+        self.output_names = list(problem.outputs)
+        self.equation_names = [e.name for e in problem.equations]
+        self.nx, self.np_ = len(self.variable_names), len(self.parameter_names)
+        self.lower, self.upper = problem.bounds()
+        self.lbg = np.array([c.lower for c in problem.constraints], float)
+        self.ubg = np.array([c.upper for c in problem.constraints], float)
+        self.param_defaults = np.array([p.default for p in problem.parameters], float)
+        self._sign = np.array([-1.0 if s == "max" else 1.0 for s in self.senses])
+
+        sym = ca.SX if problem.symbolic == "SX" else ca.MX
+        self._sym = sym
+        x = ca.vertcat(*[v.symbol for v in problem.variables])
+        p = ca.vertcat(*[q.symbol for q in problem.parameters]) if problem.parameters else sym(0, 1)
+        #: stacked variable and parameter symbols, for drivers that build their own Functions
+        self.x_symbol, self.p_symbol = x, p
+        f = ca.vertcat(*[o.expr for o in problem.objectives]) if problem.objectives else sym(0, 1)
+        g = ca.vertcat(*[c.expr for c in problem.constraints]) if problem.constraints else sym(0, 1)
+        y = ca.vertcat(*problem.outputs.values()) if problem.outputs else sym(0, 1)
+        r = ca.vertcat(*[e.expr for e in problem.equations]) if problem.equations else sym(0, 1)
+        #: stacked objective, constraint, output and residual expressions (user units)
+        self.expressions = {"f": f, "g": g, "y": y, "r": r}
+        #: model(x, p) -> f, g, y, r in user units
+        self.model = ca.Function("model", [x, p], [f, g, y, r], ["x", "p"], ["f", "g", "y", "r"])
+        self._maps: dict[int, ca.Function] = {}
+
+        # Variable scaling: bounded -> [0, 1]; unbounded -> x = scale * z.
+        self.offset = np.zeros(self.nx)
+        self.span = np.ones(self.nx)
+        if self.scaling:
+            for i, v in enumerate(problem.variables):
+                if v.bounded and v.upper > v.lower:
+                    self.offset[i], self.span[i] = v.lower, v.upper - v.lower
+                elif v.scale is not None:
+                    self.span[i] = v.scale
+                elif math.isfinite(v.lower) or math.isfinite(v.upper):
+                    ref = v.lower if math.isfinite(v.lower) else v.upper
+                    self.span[i] = max(abs(ref), 1.0)
+        self.reference_x = self.to_user(self._reference_z())
+        self.gscale = np.ones(len(self.constraint_names))
+        if self.scaling and len(self.constraint_names):
+            g_ref = np.asarray(self.model(self.reference_x, self.param_defaults)[1], float).ravel()
+            for i in range(len(self.gscale)):
+                limits = [abs(b) for b in (self.lbg[i], self.ubg[i]) if math.isfinite(b) and b != 0]
+                if limits:
+                    self.gscale[i] = max(limits)
+                elif math.isfinite(g_ref[i]) and abs(g_ref[i]) > 1e-12:
+                    self.gscale[i] = abs(g_ref[i])
+        self._solvers: dict[tuple, Any] = {}
+        self._recorders: dict[tuple, _IterationRecorder] = {}
+        self._scaled_funcs: dict[tuple, ca.Function] = {}
+
+    # -- units and parameters ----------------------------------------------------------------
+    def _reference_z(self) -> np.ndarray:
+        z = np.zeros(self.nx)
+        for i in range(self.nx):
+            lo, hi = self.lower[i], self.upper[i]
+            if math.isfinite(lo) and math.isfinite(hi):
+                z[i] = ((lo + hi) / 2 - self.offset[i]) / self.span[i]
+            elif math.isfinite(lo):
+                z[i] = (lo - self.offset[i]) / self.span[i] + 1.0
+            elif math.isfinite(hi):
+                z[i] = (hi - self.offset[i]) / self.span[i] - 1.0
+        return z
+
+    def to_user(self, z) -> np.ndarray:
+        """Scaled variables -> user units (rows are points)."""
+        return self.offset + self.span * np.asarray(z, float)
+
+    def to_scaled(self, x) -> np.ndarray:
+        """User units -> scaled variables."""
+        return (np.asarray(x, float) - self.offset) / self.span
+
+    def x_vector(self, x) -> np.ndarray:
+        """A point as a vector in user units from a dict (name -> value) or a sequence."""
+        if isinstance(x, dict):
+            unknown = sorted(set(x) - set(self.variable_names))
+            if unknown:
+                raise InputError(f"unknown variable(s) {', '.join(unknown)} for {self.name!r}; "
+                                 f"variables are {', '.join(self.variable_names)}")
+            missing = [n for n in self.variable_names if n not in x]
+            if missing:
+                raise InputError(f"point is missing variable(s) {', '.join(missing)}; give all of "
+                                 f"{', '.join(self.variable_names)}")
+            vec = np.array([float(x[n]) for n in self.variable_names])
+        else:
+            vec = np.asarray(x, float).ravel()
+            if vec.size != self.nx:
+                raise InputError(f"point has {vec.size} values, problem {self.name!r} has {self.nx} variables "
+                                 f"({', '.join(self.variable_names)})")
+        if not np.all(np.isfinite(vec)):
+            raise InputError(f"point {vec.tolist()} has non-finite values")
+        return vec
+
+    def param_vector(self, params: dict | None = None) -> np.ndarray:
+        """Parameter vector from defaults overridden by ``params`` (name -> value)."""
+        vec = self.param_defaults.copy()
+        for key, value in (params or {}).items():
+            if key not in self.parameter_names:
+                known = ", ".join(self.parameter_names) or "none"
+                raise InputError(f"unknown parameter {key!r} for problem {self.name!r}; known parameters: {known}")
+            try:
+                val = float(value)
+            except (TypeError, ValueError):
+                raise InputError(f"parameter {key!r} must be a number, got {value!r}") from None
+            if not math.isfinite(val):
+                raise InputError(f"parameter {key!r} must be finite, got {val}")
+            vec[self.parameter_names.index(key)] = val
+        return vec
+
+    def params_dict(self, pvec) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(self.parameter_names, np.asarray(pvec, float).ravel())}
+
+    def as_dict(self, names, values) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(names, np.asarray(values, float).ravel())}
+
+    # -- evaluation --------------------------------------------------------------------------
+    def evaluate(self, x, params: dict | None = None, pvec=None) -> dict[str, dict[str, float]]:
+        """Objectives, constraints, outputs and residuals at one point, in user units."""
+        xv = self.x_vector(x)
+        pv = self.param_vector(params) if pvec is None else np.asarray(pvec, float)
+        f, g, y, r = (np.asarray(v, float).ravel() for v in self.model(xv, pv))
+        return {
+            "objectives": self.as_dict(self.objective_names, f),
+            "constraints": self.as_dict(self.constraint_names, g),
+            "outputs": self.as_dict(self.output_names, y),
+            "residuals": self.as_dict(self.equation_names, r),
+        }
+
+    def mapped(self, n: int) -> ca.Function:
+        """``model`` mapped over ``n`` points (built once per n and cached)."""
+        if n not in self._maps:
+            self._maps[n] = self.model.map(n)
+        return self._maps[n]
+
+    def evaluate_batch(self, X, params: dict | None = None, P=None) -> dict[str, np.ndarray]:
+        """Evaluate many points in one mapped call.
+
+        Parameters
+        ----------
+        X : array (N, nx)
+            Points in user units.
+        params : dict, optional
+            Parameter overrides shared by all points.
+        P : array (N, np), optional
+            One parameter vector per point (overrides ``params``).
+
+        Returns
+        -------
+        dict with arrays ``f`` (N, k), ``g`` (N, m), ``y`` (N, outputs), ``r`` (N, equations).
+        """
+        X = np.atleast_2d(np.asarray(X, float))
+        if X.shape[1] != self.nx:
+            raise InputError(f"X has {X.shape[1]} columns, expected {self.nx} ({', '.join(self.variable_names)})")
+        n = X.shape[0]
+        if P is None:
+            pv = self.param_vector(params).reshape(-1, 1)
+        else:
+            pv = np.atleast_2d(np.asarray(P, float)).T
+        out = self.mapped(n)(X.T, pv)
+        return {k: np.asarray(v, float).T.reshape(n, -1) for k, v in zip(("f", "g", "y", "r"), out)}
+
+    def violation(self, g, x=None) -> np.ndarray:
+        """Per-constraint violation in user units (>= 0) for g of shape (m,) or (N, m)."""
+        g = np.asarray(g, float)
+        return np.maximum(np.maximum(self.lbg - g, g - self.ubg), 0.0)
+
+    def scaled_violation(self, g, x=None) -> np.ndarray:
+        """Max violation of constraints (divided by their scale) and bounds (scaled), per point."""
+        g = np.atleast_2d(np.asarray(g, float))
+        v = self.violation(g) / self.gscale if g.shape[1] else np.zeros((g.shape[0], 0))
+        v = np.where(np.isnan(g), np.inf, v) if g.shape[1] else v
+        vmax = v.max(axis=1) if v.shape[1] else np.zeros(g.shape[0])
+        if x is not None:
+            X = np.atleast_2d(np.asarray(x, float))
+            bv = np.maximum(np.maximum(self.lower - X, X - self.upper), 0.0) / self.span
+            vmax = np.maximum(vmax, bv.max(axis=1))
+        return vmax
+
+    # -- the scaled NLP ----------------------------------------------------------------------
+    def objective_scale(self, pvec, objective: int = 0) -> float:
+        """|f| at the reference point (1 if that is zero or not finite)."""
+        if not self.scaling or not self.objective_names:
+            return 1.0
+        f = np.asarray(self.model(self.reference_x, pvec)[0], float).ravel()[objective]
+        return float(abs(f)) if math.isfinite(f) and abs(f) > 1e-12 else 1.0
+
+    def _check_objective(self, objective) -> int:
+        if not self.objective_names:
+            raise InputError(f"problem {self.name!r} has no objective; add p.minimize(...) or p.maximize(...), "
+                             "or solve its equations with od.solve_root")
+        if isinstance(objective, str):
+            if objective not in self.objective_names:
+                raise InputError(f"unknown objective {objective!r}; objectives are {', '.join(self.objective_names)}")
+            return self.objective_names.index(objective)
+        if not 0 <= int(objective) < len(self.objective_names):
+            raise InputError(f"objective index {objective} out of range 0..{len(self.objective_names) - 1}")
+        return int(objective)
+
+    def nlp(self, objective: int = 0, epsilon: bool = False) -> dict:
+        """The scaled NLP dict for nlpsol.
+
+        ``p`` of the NLP is ``[parameters; objective_scale]``; with ``epsilon`` the other
+        objectives (in minimisation sense, divided by their own scale) are appended to ``g``.
+        """
+        z = self._sym.sym("z", self.nx)
+        fs = self._sym.sym("fscale")
+        ps = self._sym.sym("p", self.np_)
+        x = ca.DM(self.offset) + ca.DM(self.span) * z
+        f, g, _, _ = self.model(x, ps)
+        obj = float(self._sign[objective]) * f[objective] / fs
+        gs = g / ca.DM(self.gscale) if g.numel() else g
+        rows = [gs]
+        if epsilon:
+            others = [i for i in range(len(self.objective_names)) if i != objective]
+            es = self._sym.sym("escale", len(others))
+            rows += [float(self._sign[i]) * f[i] / es[k] for k, i in enumerate(others)]
+            pp = ca.vertcat(ps, fs, es)
+        else:
+            pp = ca.vertcat(ps, fs)
+        return {"x": z, "p": pp, "f": obj, "g": ca.vertcat(*rows)}
+
+    def solver(self, method: str = "sqp", objective: int = 0, epsilon: bool = False, history: bool = False,
+               verbose: bool = False, options: dict | None = None):
+        """The cached nlpsol for this configuration (built on first use)."""
+        key = (method, objective, epsilon, history, verbose, tuple(sorted((options or {}).items())))
+        if key in self._solvers:
+            return self._solvers[key]
+        opts = _quiet_options(method, verbose)
+        opts.update(options or {})
+        nlp = self.nlp(objective, epsilon)
+        if history:
+            rec = _IterationRecorder(self.nx, nlp["g"].numel(), nlp["p"].numel())
+            self._recorders[key] = rec
+            opts["iteration_callback"] = rec
+        plugin = "sqpmethod" if method == "sqp" else method
+        sink = io.StringIO()
+        # qpOASES prints its licence banner on construction whatever its options.
+        with contextlib.redirect_stdout(sink):
+            solver = ca.nlpsol(f"nlp_{method}", plugin, nlp, opts)
+        self._solvers[key] = solver
+        return solver
+
+    def scaled_functions(self, objective: int = 0):
+        """Functions ``(z, p) -> f, grad f, g, jac g`` of the scaled NLP (for SciPy drivers)."""
+        key = ("scaled", objective)
+        if key not in self._scaled_funcs:
+            nlp = self.nlp(objective)
+            z, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
+            self._scaled_funcs[key] = ca.Function("scaled", [z, p], [f, ca.gradient(f, z), g, ca.jacobian(g, z)],
+                                                  ["z", "p"], ["f", "grad_f", "g", "jac_g"])
+        return self._scaled_funcs[key]
+
+    def z_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.to_scaled(self.lower), self.to_scaled(self.upper)
+
+    def solve_nlp(self, x0, pvec, method: str = "sqp", objective: int = 0, history: bool = False,
+                  epsilon_upper=None, verbose: bool = False, options: dict | None = None) -> RawSolve:
+        """Solve the scaled NLP from ``x0`` (user units) and return a :class:`RawSolve`.
+
+        ``epsilon_upper`` (values in user units of the other objectives, in their declared
+        sense) turns on the epsilon-constraint rows: minimised objectives are bounded above,
+        maximised ones below.
+        """
+        if method not in METHODS:
+            raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+        objective = self._check_objective(objective)
+        z0 = np.clip(self.to_scaled(self.x_vector(x0)), *self.z_bounds())
+        pvec = np.asarray(pvec, float)
+        fscale = self.objective_scale(pvec, objective)
+        if method == "slsqp":
+            if epsilon_upper is not None:
+                raise InputError("epsilon constraints are supported with method 'sqp' or 'ipopt'")
+            return self._solve_slsqp(z0, pvec, fscale, objective, history)
+        epsilon = epsilon_upper is not None
+        lbg, ubg = self.lbg / self.gscale, self.ubg / self.gscale
+        pnlp = np.concatenate([pvec, [fscale]])
+        if epsilon:
+            others = [i for i in range(len(self.objective_names)) if i != objective]
+            eps = np.asarray(epsilon_upper, float).ravel()
+            if eps.size != len(others):
+                raise InputError(f"epsilon_upper needs {len(others)} value(s), one per other objective")
+            escale = np.array([self.objective_scale(pvec, i) for i in others])
+            lbg = np.concatenate([lbg, np.full(len(others), -np.inf)])
+            ubg = np.concatenate([ubg, self._sign[others] * eps / escale])
+            pnlp = np.concatenate([pnlp, escale])
+        solver = self.solver(method, objective, epsilon, history, verbose, options)
+        rec = self._recorders.get((method, objective, epsilon, history, verbose, tuple(sorted((options or {}).items()))))
+        if rec is not None:
+            rec.records.clear()
+        zl, zu = self.z_bounds()
+        t0 = time.perf_counter()
+        sink = io.StringIO()
+        with contextlib.redirect_stdout(sink) if not verbose else contextlib.nullcontext():
+            sol = solver(x0=z0, p=pnlp, lbx=zl, ubx=zu, lbg=lbg, ubg=ubg)
+        wall = time.perf_counter() - t0
+        stats = solver.stats()
+        z = np.asarray(sol["x"], float).ravel()
+        nfev = int(stats.get("n_call_nlp_fg", stats.get("n_call_nlp_f", 0)))
+        raw = RawSolve(
+            x=self.to_user(z), z=z, f_scaled=float(sol["f"]), solver_success=bool(stats.get("success", False)),
+            status=str(stats.get("return_status", "unknown")), nit=int(stats.get("iter_count", 0)), nfev=nfev,
+            wall_time=wall, lam_g=np.asarray(sol["lam_g"], float).ravel(), lam_x=np.asarray(sol["lam_x"], float).ravel(),
+        )
+        raw.kkt = self.kkt_residual(z, pnlp, raw.lam_g, raw.lam_x, objective, epsilon)
+        if not raw.solver_success and raw.status in _BENIGN_STOPS:
+            # sqpmethod stops with a zero step at a vertex optimum before its multipliers settle;
+            # a first-order certificate with fresh multipliers tells convergence from failure.
+            cert = self.kkt_certificate(z, pnlp, lbg, ubg, objective, epsilon)
+            raw.kkt = min(raw.kkt, cert)
+            raw.solver_success = cert <= KKT_TOL
+        if rec is not None:
+            raw.history = self._history_rows(rec.records, pvec, fscale, objective)
+        return raw
+
+    def kkt_residual(self, z, pnlp, lam_g, lam_x, objective: int = 0, epsilon: bool = False) -> float:
+        """Inf-norm of the scaled Lagrangian gradient grad f + J' lam_g + lam_x."""
+        key = ("kkt", objective, epsilon)
+        if key not in self._scaled_funcs:
+            nlp = self.nlp(objective, epsilon)
+            lg = self._sym.sym("lam_g", nlp["g"].numel())
+            lx = self._sym.sym("lam_x", self.nx)
+            lag = nlp["f"] + ca.dot(lg, nlp["g"]) if nlp["g"].numel() else nlp["f"]
+            self._scaled_funcs[key] = ca.Function("kkt", [nlp["x"], nlp["p"], lg, lx],
+                                                  [ca.gradient(lag, nlp["x"]) + lx])
+        out = np.asarray(self._scaled_funcs[key](z, pnlp, lam_g, lam_x), float).ravel()
+        return float(np.max(np.abs(out))) if out.size else 0.0
+
+    def kkt_certificate(self, z, pnlp, lbg, ubg, objective: int = 0, epsilon: bool = False,
+                        active_tol: float = 1e-7) -> float:
+        """Smallest first-order residual over non-negative multipliers of the active set.
+
+        Solves ``min ||grad f + sum lam_i grad a_i||`` for ``lam >= 0`` (NNLS) where the ``a_i``
+        are the active constraint and bound rows at ``z``; a value near zero certifies a KKT point.
+        """
+        from scipy.optimize import nnls
+
+        key = ("cert", objective, epsilon)
+        if key not in self._scaled_funcs:
+            nlp = self.nlp(objective, epsilon)
+            self._scaled_funcs[key] = ca.Function("cert", [nlp["x"], nlp["p"]],
+                                                  [ca.gradient(nlp["f"], nlp["x"]), nlp["g"],
+                                                   ca.jacobian(nlp["g"], nlp["x"])])
+        gf, g, jg = (np.asarray(v, float) for v in self._scaled_funcs[key](z, pnlp))
+        gf, g = gf.ravel(), g.ravel()
+        jg = jg.reshape(g.size, self.nx)
+        cols = []
+        for i in range(g.size):
+            if lbg[i] == ubg[i]:
+                cols += [jg[i], -jg[i]]
+            elif abs(g[i] - ubg[i]) <= active_tol * max(1.0, abs(ubg[i])):
+                cols.append(jg[i])
+            elif abs(g[i] - lbg[i]) <= active_tol * max(1.0, abs(lbg[i])):
+                cols.append(-jg[i])
+        zl, zu = self.z_bounds()
+        for i in range(self.nx):
+            e = np.zeros(self.nx)
+            e[i] = 1.0
+            if abs(z[i] - zu[i]) <= active_tol:
+                cols.append(e)
+            elif abs(z[i] - zl[i]) <= active_tol:
+                cols.append(-e)
+        if not cols:
+            return float(np.max(np.abs(gf)))
+        _, resid = nnls(np.array(cols).T, -gf)
+        return float(resid)
+
+    def _history_rows(self, records, pvec, fscale, objective) -> list[dict]:
+        """Iteration records -> rows in user units (objective in its declared sense)."""
+        rows, prev = [], None
+        ng = len(self.constraint_names)
+        for k, (z, f_scaled, g_scaled) in enumerate(records):
+            x = self.to_user(z)
+            g = g_scaled[:ng] * self.gscale
+            row = {"iteration": k, "objective": float(self._sign[objective] * f_scaled * fscale),
+                   "max_violation": float(self.violation(g).max()) if ng else 0.0,
+                   "step": float(np.max(np.abs(z - prev))) if prev is not None else float("nan")}
+            row.update({f"x.{n}": float(v) for n, v in zip(self.variable_names, x)})
+            rows.append(row)
+            prev = z
+        return rows
+
+    def _solve_slsqp(self, z0, pvec, fscale, objective, history) -> RawSolve:
+        from scipy.optimize import minimize
+
+        F = self.scaled_functions(objective)
+        pnlp = np.concatenate([pvec, [fscale]])
+        lbg, ubg = self.lbg / self.gscale, self.ubg / self.gscale
+        records, counter = [], {"n": 0}
+
+        def evaluate(z):
+            counter["n"] += 1
+            f, gf, g, jg = F(z, pnlp)
+            return float(f), np.asarray(gf, float).ravel(), np.asarray(g, float).ravel(), np.asarray(jg, float)
+
+        cons = []
+        for i in range(len(lbg)):
+            if lbg[i] == ubg[i]:
+                cons.append({"type": "eq", "fun": lambda z, i=i: evaluate(z)[2][i] - lbg[i],
+                             "jac": lambda z, i=i: evaluate(z)[3][i]})
+                continue
+            if math.isfinite(ubg[i]):
+                cons.append({"type": "ineq", "fun": lambda z, i=i: ubg[i] - evaluate(z)[2][i],
+                             "jac": lambda z, i=i: -evaluate(z)[3][i]})
+            if math.isfinite(lbg[i]):
+                cons.append({"type": "ineq", "fun": lambda z, i=i: evaluate(z)[2][i] - lbg[i],
+                             "jac": lambda z, i=i: evaluate(z)[3][i]})
+        zl, zu = self.z_bounds()
+        bounds = [(_finite_or(a, None) if math.isfinite(a) else None, b if math.isfinite(b) else None)
+                  for a, b in zip(zl, zu)]
+
+        def callback(zk):
+            f, _, g, _ = evaluate(zk)
+            records.append((np.array(zk, float), f, g))
+
+        if history:
+            f0, _, g0, _ = evaluate(z0)
+            records.append((z0.copy(), f0, g0))
+        t0 = time.perf_counter()
+        res = minimize(lambda z: evaluate(z)[0], z0, jac=lambda z: evaluate(z)[1], method="SLSQP",
+                       bounds=bounds, constraints=cons, callback=callback if history else None,
+                       options={"maxiter": 200, "ftol": 1e-10})
+        wall = time.perf_counter() - t0
+        z = np.asarray(res.x, float)
+        raw = RawSolve(x=self.to_user(z), z=z, f_scaled=float(res.fun), solver_success=bool(res.success),
+                       status=str(res.message), nit=int(res.nit), nfev=counter["n"], wall_time=wall)
+        if history:
+            raw.history = self._history_rows(records, pvec, fscale, objective)
+        return raw
+
+    def __repr__(self) -> str:
+        return f"CompiledProblem({self.name!r}, nx={self.nx}, scaling={self.scaling})"
+
+
+def compile(problem, scaling: bool = True) -> CompiledProblem:  # noqa: A001 - public API name
+    """Compile a :class:`Problem` (or return a :class:`CompiledProblem` unchanged)."""
+    if isinstance(problem, CompiledProblem):
+        if problem.scaling == bool(scaling):
+            return problem
+        problem = problem.problem
+    if not isinstance(problem, Problem):
+        raise InputError(f"expected an od.Problem, got {type(problem).__name__}")
+    cache = problem.__dict__.setdefault("_compiled_cache", {})
+    key = (problem.revision, bool(scaling))
+    if key not in cache:
+        cache.clear()
+        cache[key] = CompiledProblem(problem, scaling=scaling)
+    return cache[key]

@@ -1,0 +1,1 @@
+"""Drivers: each takes a Problem (compiled once) and returns a Result object."""

@@ -1,0 +1,401 @@
+"""Declaration of a design problem: variables, parameters, objectives, constraints, outputs.
+
+A :class:`Problem` holds symbolic CasADi expressions and metadata only; it does no numerics.
+:func:`optdesign.compile` turns it into a :class:`~optdesign.compiled.CompiledProblem`.
+"""
+from __future__ import annotations
+
+import keyword
+import math
+import re
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .errors import InputError
+
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+@dataclass
+class Variable:
+    """A design variable; ``lower``/``upper`` and values are in the model's (SI) units."""
+
+    name: str
+    lower: float
+    upper: float
+    unit: str | None
+    label: str | None
+    scale: float | None
+    symbol: Any
+    display_unit: str | None = None
+    display_factor: float = 1.0
+
+    @property
+    def bounded(self) -> bool:
+        return math.isfinite(self.lower) and math.isfinite(self.upper)
+
+
+@dataclass
+class Parameter:
+    """A named constant of the model that can change between solves without a rebuild."""
+
+    name: str
+    default: float
+    unit: str | None
+    symbol: Any
+    label: str | None = None
+
+
+@dataclass
+class Objective:
+    name: str
+    expr: Any
+    sense: str  # "min" or "max"
+    unit: str | None = None
+
+
+@dataclass
+class Constraint:
+    """``lower <= expr <= upper`` (either side may be infinite)."""
+
+    name: str
+    expr: Any
+    lower: float
+    upper: float
+
+    @property
+    def kind(self) -> str:
+        if self.lower == self.upper:
+            return "=="
+        if math.isfinite(self.lower) and math.isfinite(self.upper):
+            return "range"
+        return "<=" if math.isfinite(self.upper) else ">="
+
+
+@dataclass
+class Equation:
+    name: str
+    expr: Any
+
+
+@dataclass
+class Bounded:
+    """``lower <= expr <= upper``; build it with :func:`bounded`.
+
+    Python evaluates a chained comparison ``a <= e <= b`` as ``(a <= e) and (e <= b)``, which
+    needs the truth value of a symbolic expression, so CasADi cannot support it.
+    """
+
+    lower: float
+    expr: Any
+    upper: float
+
+
+def bounded(lower, expr, upper) -> Bounded:
+    """Two-sided constraint ``lower <= expr <= upper`` for :meth:`Problem.subject_to`."""
+    return Bounded(lower, expr, upper)
+
+
+def _as_float(value, what: str) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError, RuntimeError):
+        raise InputError(f"{what} must be a number, got {value!r}") from None
+    return out
+
+
+def _constant_value(expr) -> float | None:
+    """The value of an expression without free symbols, else None."""
+    try:
+        if isinstance(expr, (int, float, np.floating, np.integer)):
+            return float(expr)
+        if hasattr(expr, "is_constant") and expr.is_constant():
+            return float(ca.evalf(expr)) if isinstance(expr, ca.MX) else float(ca.DM(expr))
+    except (RuntimeError, TypeError, NotImplementedError):
+        return None
+    if isinstance(expr, (ca.SX, ca.MX)) and not ca.symvar(expr):
+        return float(ca.evalf(expr))
+    return None
+
+
+class Problem:
+    """A design problem declared with symbolic expressions.
+
+    Parameters
+    ----------
+    name : str
+        Short identifier, used in reports and file names.
+    description : str, optional
+        One-line description shown by ``optdesign show``.
+    symbolic : {"SX", "MX"}
+        CasADi symbol type. Use "MX" when expressions call Functions that cannot be evaluated on
+        SX (integrators, rootfinders).
+
+    Examples
+    --------
+    >>> import optdesign as od
+    >>> p = od.Problem("demo")
+    >>> x = p.variable("x", lower=0, upper=2)
+    >>> p.minimize((x - 1) ** 2)
+    """
+
+    def __init__(self, name: str, description: str = "", symbolic: str = "SX"):
+        if not isinstance(name, str) or not name.strip():
+            raise InputError(f"problem name must be a non-empty string, got {name!r}")
+        if symbolic not in ("SX", "MX"):
+            raise InputError(f"symbolic must be 'SX' or 'MX', got {symbolic!r}")
+        self.name = name
+        self.description = description
+        self.symbolic = symbolic
+        self._sym = ca.SX if symbolic == "SX" else ca.MX
+        self.variables: list[Variable] = []
+        self.parameters: list[Parameter] = []
+        self.objectives: list[Objective] = []
+        self.constraints: list[Constraint] = []
+        self.outputs: dict[str, Any] = {}
+        self.output_units: dict[str, str | None] = {}
+        self.equations: list[Equation] = []
+        self.metadata: dict[str, Any] = {}
+        self._names: set[str] = set()
+        self._symbols: dict[str, Any] = {}
+        self.revision = 0  # bumped by every declaration; compile() caches per revision
+
+    # -- declaration -------------------------------------------------------------------------
+    def _claim(self, name: str, what: str) -> None:
+        if not isinstance(name, str) or not _NAME.match(name) or keyword.iskeyword(name):
+            raise InputError(
+                f"{what} name {name!r} is invalid: use letters, digits and underscores, "
+                "not starting with a digit (e.g. 'x1', 'wall_thickness')"
+            )
+        if name in self._names:
+            raise InputError(f"{what} name {name!r} is already used in problem {self.name!r}; pick another name")
+        self._names.add(name)
+        self.revision += 1
+
+    def variable(self, name: str, lower: float = -math.inf, upper: float = math.inf, unit: str | None = None,
+                 label: str | None = None, scale: float | None = None, display_unit: str | None = None,
+                 display_factor: float = 1.0):
+        """Declare a design variable and return its symbol.
+
+        Parameters
+        ----------
+        name : str
+            Identifier (letters, digits, underscore).
+        lower, upper : float
+            Bounds in model units; infinite for unbounded.
+        unit : str, optional
+            Model unit of the variable (SI), e.g. "m".
+        label : str, optional
+            Human description for tables and plots.
+        scale : float, optional
+            Typical magnitude, used to scale an unbounded variable (ignored when both bounds are
+            finite: the bounds scale the variable to [0, 1]).
+        display_unit, display_factor : optional
+            Unit and factor for tables, e.g. ``"mm", 1000``.
+        """
+        lo = _as_float(lower, f"lower bound of variable {name!r}")
+        hi = _as_float(upper, f"upper bound of variable {name!r}")
+        if math.isnan(lo) or math.isnan(hi):
+            raise InputError(f"variable {name!r} has a NaN bound (lower={lo}, upper={hi}); give finite numbers or +-inf")
+        if lo > hi:
+            raise InputError(f"variable {name!r} has lower bound {lo} > upper bound {hi}; swap them")
+        if scale is not None:
+            scale = _as_float(scale, f"scale of variable {name!r}")
+            if not (math.isfinite(scale) and scale > 0):
+                raise InputError(f"scale of variable {name!r} must be a positive finite number, got {scale}")
+        self._claim(name, "variable")
+        sym = self._sym.sym(name)
+        self.variables.append(Variable(name, lo, hi, unit, label, scale, sym, display_unit, float(display_factor)))
+        self._symbols[name] = sym
+        return sym
+
+    def parameter(self, name: str, default: float, unit: str | None = None, label: str | None = None):
+        """Declare a parameter (changeable per solve without rebuilding) and return its symbol."""
+        value = _as_float(default, f"default of parameter {name!r}")
+        if not math.isfinite(value):
+            raise InputError(f"parameter {name!r} needs a finite default, got {value}")
+        self._claim(name, "parameter")
+        sym = self._sym.sym(name)
+        self.parameters.append(Parameter(name, value, unit, sym, label))
+        self._symbols[name] = sym
+        return sym
+
+    def _check_expr(self, expr, what: str):
+        if isinstance(expr, (bool, np.bool_)):
+            raise InputError(f"{what} evaluated to a plain {expr!r}: compare a symbolic expression, not numbers")
+        if isinstance(expr, (int, float, np.floating, np.integer)):
+            expr = self._sym(float(expr))
+        if isinstance(expr, ca.DM):
+            expr = self._sym(expr)
+        if not isinstance(expr, (ca.SX, ca.MX)):
+            raise InputError(f"{what} must be a CasADi expression built from this problem's symbols, got {type(expr).__name__}")
+        if isinstance(expr, ca.MX) and self.symbolic == "SX":
+            raise InputError(f"{what} is an MX expression but problem {self.name!r} uses SX; "
+                             "declare the problem with od.Problem(..., symbolic='MX')")
+        if isinstance(expr, ca.SX) and self.symbolic == "MX":
+            raise InputError(f"{what} is an SX expression but problem {self.name!r} uses MX symbols")
+        known = {id_ for id_ in (self._symbol_key(s) for s in self._symbols.values())}
+        foreign = [s for s in ca.symvar(expr) if self._symbol_key(s) not in known]
+        if foreign:
+            names = ", ".join(sorted({s.name() for s in foreign}))
+            raise InputError(f"{what} uses symbols not declared in problem {self.name!r}: {names}; "
+                             "declare them with p.variable(...) or p.parameter(...)")
+        return expr
+
+    @staticmethod
+    def _symbol_key(s):
+        return s.__hash__() if isinstance(s, ca.MX) else s.element_hash()
+
+    def _objective(self, expr, name, sense, unit):
+        name = name or f"f{len(self.objectives)}"
+        self._claim(name, "objective")
+        expr = self._check_expr(expr, f"objective {name!r}")
+        if expr.numel() != 1:
+            raise InputError(f"objective {name!r} must be a scalar, got shape {expr.shape}")
+        self.objectives.append(Objective(name, expr, sense, unit))
+
+    def minimize(self, expr, name: str | None = None, unit: str | None = None) -> None:
+        """Add an objective to minimise (two calls declare a multi-objective problem)."""
+        self._objective(expr, name, "min", unit)
+
+    def maximize(self, expr, name: str | None = None, unit: str | None = None) -> None:
+        """Add an objective to maximise; results report its value as a maximum."""
+        self._objective(expr, name, "max", unit)
+
+    def subject_to(self, constraint, name: str | None = None) -> None:
+        """Add a constraint: ``expr <= v``, ``expr >= v``, ``expr == v`` or ``od.bounded(l, expr, u)``.
+
+        A vector comparison adds one constraint per element, named ``name[i]``.
+        """
+        name = name or f"g{len(self.constraints)}"
+        if isinstance(constraint, Bounded):
+            lo = _as_float(constraint.lower, f"lower limit of constraint {name!r}")
+            hi = _as_float(constraint.upper, f"upper limit of constraint {name!r}")
+            if math.isnan(lo) or math.isnan(hi) or lo > hi:
+                raise InputError(f"constraint {name!r} has limits lower={lo}, upper={hi}; need lower <= upper")
+            expr = self._check_expr(constraint.expr, f"constraint {name!r}")
+            parts = [(expr[i], lo, hi) for i in range(expr.numel())]
+        else:
+            if isinstance(constraint, (bool, np.bool_)):
+                raise InputError(f"constraint {name!r} is a plain {constraint!r}: it compares numbers, not expressions")
+            expr = self._check_expr(constraint, f"constraint {name!r}")
+            parts = [self._split_comparison(expr, i, name) for i in range(expr.numel())] \
+                if isinstance(expr, ca.SX) else [self._split_comparison(expr, None, name)]
+        if len(parts) == 1:
+            self._claim(name, "constraint")
+            self.constraints.append(Constraint(name, *parts[0]))
+        else:
+            for i, part in enumerate(parts):
+                self._names.add(f"{name}[{i}]")
+                self.constraints.append(Constraint(f"{name}[{i}]", *part))
+            self._claim(name, "constraint")
+
+    def _split_comparison(self, expr, index, name):
+        e = expr if index is None else expr[index]
+        hint = (f"constraint {name!r} is not a comparison: write expr <= value, expr >= value, "
+                "expr == value, or od.bounded(lower, expr, upper)")
+        if not hasattr(e, "is_op"):
+            raise InputError(hint)
+        if e.is_op(ca.OP_LE) or e.is_op(ca.OP_LT):
+            a, b = e.dep(0), e.dep(1)
+            ca_, cb = _constant_value(a), _constant_value(b)
+            if cb is not None and ca_ is None:
+                return a, -math.inf, cb
+            if ca_ is not None and cb is None:
+                return b, ca_, math.inf
+            if ca_ is not None and cb is not None:
+                raise InputError(f"constraint {name!r} compares two constants; it has no design dependence")
+            return a - b, -math.inf, 0.0
+        if e.is_op(ca.OP_EQ):
+            a, b = e.dep(0), e.dep(1)
+            ca_, cb = _constant_value(a), _constant_value(b)
+            if cb is not None and ca_ is None:
+                return a, cb, cb
+            if ca_ is not None and cb is None:
+                return b, ca_, ca_
+            return a - b, 0.0, 0.0
+        raise InputError(hint)
+
+    def output(self, name: str, expr, unit: str | None = None) -> None:
+        """Declare a reported quantity (evaluated at every answer, not optimised)."""
+        self._claim(name, "output")
+        expr = self._check_expr(expr, f"output {name!r}")
+        if expr.numel() != 1:
+            raise InputError(f"output {name!r} must be a scalar, got shape {expr.shape}")
+        self.outputs[name] = expr
+        self.output_units[name] = unit
+
+    def equation(self, relation, name: str | None = None) -> None:
+        """Add an equation ``lhs == rhs`` (or a residual expression) for root-finding problems."""
+        name = name or f"e{len(self.equations)}"
+        if isinstance(relation, (bool, np.bool_)):
+            raise InputError(f"equation {name!r} is a plain {relation!r}: it compares numbers, not expressions")
+        expr = self._check_expr(relation, f"equation {name!r}")
+        if expr.numel() != 1:
+            raise InputError(f"equation {name!r} must be scalar, got shape {expr.shape}")
+        if hasattr(expr, "is_op") and expr.is_op(ca.OP_EQ):
+            expr = expr.dep(0) - expr.dep(1)
+        self._claim(name, "equation")
+        self.equations.append(Equation(name, expr))
+
+    # -- queries -----------------------------------------------------------------------------
+    @property
+    def variable_names(self) -> list[str]:
+        return [v.name for v in self.variables]
+
+    @property
+    def parameter_names(self) -> list[str]:
+        return [p.name for p in self.parameters]
+
+    @property
+    def kind(self) -> str:
+        """"root" for equation problems, "multiobjective", or "optimization"."""
+        if self.equations and not self.objectives:
+            return "root"
+        return "multiobjective" if len(self.objectives) > 1 else "optimization"
+
+    def symbol(self, name: str):
+        """The symbol of a declared variable or parameter."""
+        try:
+            return self._symbols[name]
+        except KeyError:
+            raise InputError(f"{name!r} is not a variable or parameter of {self.name!r}; "
+                             f"known: {', '.join(self._symbols)}") from None
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return (np.array([v.lower for v in self.variables], float),
+                np.array([v.upper for v in self.variables], float))
+
+    def defaults(self) -> dict[str, float]:
+        return {p.name: p.default for p in self.parameters}
+
+    def describe(self) -> str:
+        """A human-readable summary of the declaration."""
+        lines = [f"{self.name}: {self.description}".rstrip(": "), ""]
+        lines.append("variables:")
+        for v in self.variables:
+            u = f" {v.unit}" if v.unit else ""
+            lines.append(f"  {v.name:<10} [{v.lower:g}, {v.upper:g}]{u}  {v.label or ''}".rstrip())
+        if self.parameters:
+            lines.append("parameters:")
+            for p in self.parameters:
+                u = f" {p.unit}" if p.unit else ""
+                lines.append(f"  {p.name:<10} = {p.default:g}{u}  {p.label or ''}".rstrip())
+        for o in self.objectives:
+            lines.append(f"{'maximize' if o.sense == 'max' else 'minimize'} {o.name}")
+        if self.constraints:
+            lines.append("subject to:")
+            for c in self.constraints:
+                lines.append(f"  {c.name:<10} {c.lower:g} <= . <= {c.upper:g}")
+        if self.equations:
+            lines.append("equations: " + ", ".join(e.name for e in self.equations))
+        if self.outputs:
+            lines.append("outputs: " + ", ".join(self.outputs))
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (f"Problem({self.name!r}, {len(self.variables)} variables, {len(self.objectives)} objectives, "
+                f"{len(self.constraints)} constraints, {len(self.equations)} equations)")

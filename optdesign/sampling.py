@@ -1,0 +1,36 @@
+"""Seeded start points in the unit cube, mapped to a problem's bounds."""
+from __future__ import annotations
+
+import numpy as np
+from scipy.stats import qmc
+
+from .errors import InputError
+
+SAMPLERS = ("lhs", "sobol", "uniform")
+
+
+def unit_sample(n: int, d: int, sampler: str = "lhs", seed=0) -> np.ndarray:
+    """``n`` points in [0, 1]^d from a seeded Latin hypercube, scrambled Sobol or uniform sampler."""
+    if int(n) != n or n < 1:
+        raise InputError(f"number of points must be a positive integer, got {n!r}")
+    n = int(n)
+    rng = np.random.default_rng(seed)
+    if sampler == "lhs":
+        return qmc.LatinHypercube(d=d, seed=rng).random(n)
+    if sampler == "sobol":
+        return qmc.Sobol(d=d, scramble=True, seed=rng).random(n)
+    if sampler == "uniform":
+        return rng.random((n, d))
+    raise InputError(f"unknown sampler {sampler!r}; choose one of {', '.join(SAMPLERS)} or pass a list of points")
+
+
+def sample_box(lower, upper, n: int, sampler: str = "lhs", seed=0, reference=None, span=None) -> np.ndarray:
+    """Points inside [lower, upper]; an unbounded side uses reference +- span."""
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    lo, hi = lower.copy(), upper.copy()
+    ref = np.zeros_like(lo) if reference is None else np.asarray(reference, float)
+    sp = np.ones_like(lo) if span is None else np.asarray(span, float)
+    lo = np.where(np.isfinite(lo), lo, np.where(np.isfinite(hi), hi - 2 * sp, ref - sp))
+    hi = np.where(np.isfinite(hi), hi, lo + 2 * sp)
+    u = unit_sample(n, lo.size, sampler, seed)
+    return lo + (hi - lo) * u

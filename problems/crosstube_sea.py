@@ -1,0 +1,61 @@
+"""Crosstube sizing for maximum specific energy absorption (thesis Chapter 3, Sections 3.7-3.8).
+
+The four quadratic response surfaces Eqs. (3.14)-(3.17) were fitted in Minitab to 27 ABAQUS drop
+simulations on a Box-Behnken design (v0 = 2.44 m/s, L = 1). They take the variables in metres:
+
+    x1  aft crosstube outer radius       0.030 - 0.044 m
+    x2  aft crosstube wall thickness     0.002 - 0.008 m
+    x3  forward crosstube outer radius   0.030 - 0.044 m
+    x4  forward crosstube wall thickness 0.002 - 0.008 m
+
+Constraints (3.19)-(3.21): m_ct <= 9.06 kg, delta_max <= 0.350 m, n_max <= 3.5. The thesis prints
+each limit subtracted twice (e.g. "-9.1078 ... - 9.06 <= 0"); read as g = surface - limit, which
+is what reproduces its Table 3.2 (DIGEST, Chapter 3).
+"""
+import optdesign as od
+
+THESIS = {
+    "x_mm": (37.6, 2.0, 30.0, 2.0),   # Table 3.2 optimum
+    "SEA": 943.1,                     # J/kg, Table 3.2
+    "mass": 6.84,                     # kg, Table 3.3 meta-model (the equations give 6.80)
+    "delta_max": 0.350,               # m, Table 3.3
+    "n_max": 2.12,                    # g, Table 3.3
+    "starts_mm": [(44.0, 5.0, 44.0, 5.0), (37.0, 8.0, 37.0, 2.0), (30.0, 5.0, 37.0, 2.0),
+                  (30.0, 5.0, 30.0, 5.0), (44.0, 5.0, 37.0, 8.0)],  # Table 3.2 initial points
+    "baseline_m": (0.040, 0.0025, 0.0325, 0.0025),                   # Table 2.2
+}
+
+
+def surfaces(x1, x2, x3, x4):
+    """The response surfaces Eqs. (3.14)-(3.17): SEA [J/kg], m_ct [kg], delta_max [m], n_max [g]."""
+    sea = (2622 - 13776 * x1 - 228245 * x2 - 17783 * x3 - 268818 * x4 + 4795979 * x2**2
+           + 7501627 * x4**2 + 1953247 * x1 * x4 + 1911686 * x2 * x3 + 13962504 * x2 * x4)       # (3.14)
+    mass = (-0.0478 + 0.714 * (x1 + x3) + 3.94 * (x2 + x4) - 25949.1 * (x2**2 + x4**2)
+            + 51785.7 * (x1 * x2 + x3 * x4) - 119 * (x1 * x4 + x2 * x3) + 277.8 * x2 * x4)      # (3.15)
+    delta = (1.483 - 19.01 * x1 - 75.1 * x2 - 19.05 * x3 - 73.7 * x4 + 1720 * x2**2 + 1634 * x4**2
+             + 277 * x1 * x3 + 839 * x1 * x4 + 834 * x2 * x3 + 2963 * x2 * x4)                 # (3.16)
+    n = (0.761 - 41.1 * x1 + 25.4 * x2 - 7.4 * x3 + 112.3 * x4 + 928 * x1**2 - 11335 * x2**2
+         + 581 * x3**2 - 15123 * x4**2 + 12168 * x1 * x2 - 2322 * x1 * x4 - 2770 * x2 * x3
+         - 9814 * x2 * x4 + 9746 * x3 * x4)                                                    # (3.17)
+    return sea, mass, delta, n
+
+
+def build(mass_limit: float = 9.06, delta_limit: float = 0.350, n_limit: float = 3.5) -> od.Problem:
+    """The Section 3.8 problem: maximise SEA subject to mass, C.G. stroke and load-factor limits."""
+    p = od.Problem("crosstube-sea", description="crosstube sizing for maximum SEA on the Box-Behnken "
+                   "quadratic surrogate (thesis Ch. 3)")
+    mm = dict(unit="m", display_unit="mm", display_factor=1000.0)
+    x1 = p.variable("x1", lower=0.030, upper=0.044, label="aft crosstube outer radius", **mm)
+    x2 = p.variable("x2", lower=0.002, upper=0.008, label="aft crosstube thickness", **mm)
+    x3 = p.variable("x3", lower=0.030, upper=0.044, label="forward crosstube outer radius", **mm)
+    x4 = p.variable("x4", lower=0.002, upper=0.008, label="forward crosstube thickness", **mm)
+    sea, mass, delta, n = surfaces(x1, x2, x3, x4)
+    p.maximize(sea, name="SEA", unit="J/kg")
+    p.subject_to(mass <= mass_limit, name="mass")          # (3.19)
+    p.subject_to(delta <= delta_limit, name="delta_max")   # (3.20)
+    p.subject_to(n <= n_limit, name="n_max")               # (3.21)
+    p.output("mct", mass, unit="kg")
+    p.output("delta", delta, unit="m")
+    p.output("n", n, unit="g")
+    p.metadata["thesis"] = THESIS
+    return p

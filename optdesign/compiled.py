@@ -387,13 +387,38 @@ class CompiledProblem:
         return self.to_scaled(self.lower), self.to_scaled(self.upper)
 
     def solve_nlp(self, x0, pvec, method: str = "sqp", objective: int = 0, history: bool = False,
-                  epsilon_upper=None, verbose: bool = False, options: dict | None = None) -> RawSolve:
+                  epsilon_upper=None, verbose: bool = False, options: dict | None = None,
+                  fallback: str | None = "ipopt") -> RawSolve:
         """Solve the scaled NLP from ``x0`` (user units) and return a :class:`RawSolve`.
 
         ``epsilon_upper`` (values in user units of the other objectives, in their declared
         sense) turns on the epsilon-constraint rows: minimised objectives are bounded above,
-        maximised ones below.
+        maximised ones below. When an SQP solve fails with an infeasible answer, ``fallback``
+        (IPOPT, whose restoration phase finds the least-infeasible point) is tried from the same
+        start and the better of the two answers is kept; ``status`` says so.
         """
+        raw = self._solve_nlp(x0, pvec, method, objective, history, epsilon_upper, verbose, options)
+        if method != "sqp" or fallback is None or raw.solver_success:
+            return raw
+        if self._raw_violation(raw, pvec, epsilon_upper, objective) <= FEAS_TOL:
+            return raw
+        alt = self._solve_nlp(x0, pvec, fallback, objective, history, epsilon_upper, False, None)
+        better = alt.solver_success or (self._raw_violation(alt, pvec, epsilon_upper, objective)
+                                        < self._raw_violation(raw, pvec, epsilon_upper, objective))
+        if better:
+            alt.status = f"{alt.status} ({fallback} after sqp: {raw.status})"
+            alt.nit += raw.nit
+            alt.nfev += raw.nfev
+            alt.wall_time += raw.wall_time
+            return alt
+        return raw
+
+    def _raw_violation(self, raw: RawSolve, pvec, epsilon_upper, objective) -> float:
+        g = np.asarray(self.model(raw.x, pvec)[1], float).ravel()
+        v = float(self.scaled_violation(g, raw.x)[0]) if self.nx else 0.0
+        return v if math.isfinite(v) else math.inf
+
+    def _solve_nlp(self, x0, pvec, method, objective, history, epsilon_upper, verbose, options) -> RawSolve:
         if method not in METHODS:
             raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
         objective = self._check_objective(objective)
@@ -427,7 +452,9 @@ class CompiledProblem:
             sol = solver(x0=z0, p=pnlp, lbx=zl, ubx=zu, lbg=lbg, ubg=ubg)
         wall = time.perf_counter() - t0
         stats = solver.stats()
-        z = np.asarray(sol["x"], float).ravel()
+        zl_, zu_ = self.z_bounds()
+        # Bounds are hard for the user: a failed QP can leave sqpmethod outside them.
+        z = np.clip(np.asarray(sol["x"], float).ravel(), zl_, zu_)
         nfev = int(stats.get("n_call_nlp_fg", stats.get("n_call_nlp_f", 0)))
         raw = RawSolve(
             x=self.to_user(z), z=z, f_scaled=float(sol["f"]), solver_success=bool(stats.get("success", False)),

@@ -95,6 +95,31 @@ class Result:
     def to_json(self, path) -> Path:
         return write_json(self.to_dict(history=True), path)
 
+    def save(self, directory) -> list[Path]:
+        """Write ``history.csv`` and ``history.png`` (objective and violation per iteration)."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        if not len(self.history):
+            return []
+        paths = [self.history.to_csv(directory / "history.csv")]
+        paths.append(self.history.plot(directory / "history.png", title=f"{self.problem}: {self.method}",
+                                       objective_label=next(iter(self.objectives), "objective")))
+        return paths
+
+    def summary_text(self) -> str:
+        """A few human lines: status, objective, variables, constraints."""
+        state = "converged" if self.success else ("FEASIBLE, solver did not converge" if self.feasible else "INFEASIBLE")
+        lines = [f"{self.problem} [{self.method}]: {state} in {self.nit} iterations, {1e3 * self.wall_time:.1f} ms"]
+        lines.append("  objectives: " + ", ".join(f"{k} = {v:.6g}" for k, v in self.objectives.items()))
+        lines.append("  x: " + ", ".join(f"{k} = {v:.6g}" for k, v in self.x.items()))
+        if self.constraints:
+            lines.append("  constraints: " + ", ".join(f"{k} = {v:.6g}" for k, v in self.constraints.items()))
+        if self.outputs:
+            lines.append("  outputs: " + ", ".join(f"{k} = {v:.6g}" for k, v in self.outputs.items()))
+        if not self.success:
+            lines.append(f"  message: {self.message}")
+        return "\n".join(lines)
+
     def __repr__(self) -> str:
         xs = ", ".join(f"{k}={v:.6g}" for k, v in self.x.items())
         return (f"Result(f={self.f:.6g}, success={self.success}, feasible={self.feasible}, "
@@ -160,6 +185,66 @@ class MultistartResult:
         data = self.to_dict()
         data["runs"] = [r.to_dict() for r in self.runs]
         return write_json(data, path)
+
+    def optimum_index(self, run_index: int) -> int | None:
+        """Which entry of ``optima`` a run converged to (None if it reached none)."""
+        return next((k for k, o in enumerate(self.optima) if run_index in o.starts), None)
+
+    def starts_table(self) -> list[dict]:
+        """One row per start: x0, answer, f, feasibility, iterations and optimum index."""
+        rows = []
+        for i, r in enumerate(self.runs):
+            row = {"start": i}
+            row.update({f"x0.{k}": v for k, v in (r.x0 or {}).items()})
+            row.update({f"x.{k}": v for k, v in r.x.items()})
+            row.update({"f": r.f, "feasible": r.feasible, "success": r.success, "nit": r.nit,
+                        "optimum": self.optimum_index(i)})
+            rows.append(row)
+        return rows
+
+    def save(self, directory) -> list[Path]:
+        """Write ``starts.csv``, ``optima.csv``, the best run's history and ``multistart.png``."""
+        import csv
+
+        from .plotting import new_figure, save_figure
+
+        directory = Path(directory)
+        paths = self.best.save(directory)
+        rows = self.starts_table()
+        with (directory / "starts.csv").open("w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+        paths.append(directory / "starts.csv")
+        with (directory / "optima.csv").open("w", newline="") as fh:
+            names = list(self.best.x)
+            w = csv.writer(fh)
+            w.writerow(["optimum", "f", "feasible", "count", *names])
+            for k, o in enumerate(self.optima):
+                w.writerow([k, o.f, o.feasible, o.count, *[o.x[n] for n in names]])
+        paths.append(directory / "optima.csv")
+        fig, ax = new_figure()
+        fs = [r.f for r in self.runs]
+        colors = ["C0" if r.success else "C3" for r in self.runs]
+        ax.scatter(range(len(fs)), fs, c=colors, s=12)
+        ax.axhline(self.best.f, color="k", lw=0.8, ls="--", label=f"best {self.best.f:.6g}")
+        ax.set_xlabel("start")
+        ax.set_ylabel(next(iter(self.best.objectives), "objective"))
+        ax.set_title(f"{self.best.problem}: {self.converged_to_best}/{self.starts} starts reach the best "
+                     f"({len(self.optima)} distinct optima)")
+        ax.legend()
+        paths.append(save_figure(fig, directory / "multistart.png"))
+        return paths
+
+    def summary_text(self) -> str:
+        lines = [self.best.summary_text(),
+                 f"  multistart: {self.starts} starts ({self.sampler}, seed {self.seed}), {self.converged_to_best} "
+                 f"reached the best, {len(self.optima)} distinct optima, {self.wall_time:.2f} s"]
+        if self.resumed:
+            lines.append(f"  resumed: {self.resumed} starts were already in the store")
+        for k, o in enumerate(self.optima[:5]):
+            lines.append(f"  optimum {k}: f = {o.f:.6g}, {o.count} starts, feasible={o.feasible}")
+        return "\n".join(lines)
 
     def __repr__(self) -> str:
         return (f"MultistartResult(best f={self.best.f:.6g}, {self.converged_to_best}/{self.starts} starts to best, "

@@ -1,0 +1,361 @@
+"""The ``optdesign`` command.
+
+Every command that solves writes ``summary.json`` (the result's ``to_dict()`` plus ``problem``,
+``driver``, ``seed`` and ``wall_time``) and its CSV/PNG companions into ``--out``, prints a
+short human summary, and exits 2 with one line on stderr on bad input.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import registry
+from .errors import InputError
+from .result import jsonable, write_json
+
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit 2) instead of usage dumps."""
+
+    def error(self, message):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def _number(text: str, what: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"{what} must be a number, got {text!r}") from None
+    if math.isnan(value):
+        raise InputError(f"{what} must be a number, got {text!r}")
+    return value
+
+
+def _pairs(items, what: str) -> dict[str, str]:
+    out = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key or not value:
+            raise InputError(f"{what} {item!r} must look like name=value")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def _load(spec: str, params: dict[str, str]):
+    """Build the problem; ``--param`` names go to build() if it takes them, else to parameters."""
+    import inspect
+
+    builder, _ = registry.builder_for(spec)
+    accepted = registry.build_kwargs(builder)
+    defaults = {n: p.default for n, p in inspect.signature(builder).parameters.items()}
+    build_kw, casadi_params = {}, {}
+    for key, value in params.items():
+        if key in accepted:
+            default = defaults.get(key)
+            if isinstance(default, bool):
+                build_kw[key] = value.lower() in ("1", "true", "yes", "on")
+            elif isinstance(default, int):
+                build_kw[key] = int(_number(value, f"--param {key}"))
+            elif isinstance(default, float) or default is None or default is inspect.Parameter.empty:
+                try:
+                    build_kw[key] = float(value)
+                except ValueError:
+                    if isinstance(default, float):
+                        raise InputError(f"--param {key} must be a number, got {value!r}") from None
+                    build_kw[key] = value
+            else:
+                build_kw[key] = value
+        else:
+            casadi_params[key] = value
+    problem = registry.load(spec, **build_kw)
+    known = problem.parameter_names
+    for key, value in casadi_params.items():
+        if key not in known:
+            names = sorted(set(known) | accepted)
+            raise InputError(f"unknown parameter {key!r} for problem {problem.name!r}; "
+                             f"known: {', '.join(names) or 'none'}")
+        casadi_params[key] = _number(value, f"--param {key}")
+    return problem, casadi_params
+
+
+def _x0(problem, items) -> dict | None:
+    pairs = _pairs(items, "--x0")
+    if not pairs:
+        return None
+    names = problem.variable_names
+    unknown = sorted(set(pairs) - set(names))
+    if unknown:
+        raise InputError(f"unknown variable(s) {', '.join(unknown)} in --x0; variables are {', '.join(names)}")
+    x0 = {v.name: (v.lower + v.upper) / 2 if v.bounded else 0.0 for v in problem.variables}
+    x0.update({k: _number(v, f"--x0 {k}") for k, v in pairs.items()})
+    return x0
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
+    return value
+
+
+def _grid(items) -> dict[str, np.ndarray]:
+    grid = {}
+    for item in items or []:
+        key, sep, spec = item.partition("=")
+        parts = spec.split(":")
+        if not sep or not key or len(parts) != 3:
+            raise InputError(f"--grid {item!r} must look like name=start:stop:count, e.g. v0=3:4.5:4")
+        start, stop = _number(parts[0], f"--grid {key} start"), _number(parts[1], f"--grid {key} stop")
+        try:
+            count = int(parts[2])
+        except ValueError:
+            raise InputError(f"--grid {key} count must be a positive integer, got {parts[2]!r}") from None
+        if count < 1:
+            raise InputError(f"--grid {key} count must be a positive integer, got {count}")
+        grid[key.strip()] = np.linspace(start, stop, count)
+    if not grid:
+        raise InputError("sweep needs at least one --grid name=start:stop:count")
+    return grid
+
+
+def _out_dir(args, problem_name: str) -> Path:
+    out = Path(args.out) if args.out else Path("out") / problem_name / args.command
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _finish(args, problem, result, driver: str, seed=None, extra: dict | None = None, t0: float = 0.0) -> int:
+    out = _out_dir(args, problem.name)
+    summary = jsonable(result.to_dict())
+    if "best" not in summary and hasattr(result, "x") and hasattr(result, "feasible"):
+        summary = {"best": summary}
+    summary.update({"problem": problem.name, "driver": driver, "seed": seed,
+                    "wall_time": time.perf_counter() - t0})
+    summary.update(extra or {})
+    write_json(summary, out / "summary.json")
+    paths = result.save(out) if hasattr(result, "save") else []
+    print(result.summary_text() if hasattr(result, "summary_text") else repr(result))
+    print(f"  wrote {out / 'summary.json'}" + (f" and {len(paths)} more file(s)" if paths else ""))
+    success = getattr(result, "success", True)
+    return 0 if success or not args.strict else 1
+
+
+def _executor_kw(args) -> dict:
+    kw = {}
+    for name in ("executor", "workers", "scheduler", "store"):
+        value = getattr(args, name, None)
+        if value is not None:
+            kw[name] = value
+    if getattr(args, "resume", False):
+        if not getattr(args, "store", None):
+            raise InputError("--resume needs --store FILE.sqlite")
+        kw["resume"] = True
+    return kw
+
+
+# -- commands ---------------------------------------------------------------------------------
+def cmd_list(args) -> int:
+    for name, (module, builder) in registry.available().items():
+        doc = (builder.__doc__ or "").strip().splitlines()
+        print(f"{name:<22} {doc[0] if doc else module}")
+    return 0
+
+
+def cmd_show(args) -> int:
+    problem, _ = _load(args.problem, _pairs(args.param, "--param"))
+    print(problem.describe())
+    return 0
+
+
+def cmd_solve(args) -> int:
+    import optdesign as od
+
+    problem, params = _load(args.problem, _pairs(args.param, "--param"))
+    t0 = time.perf_counter()
+    result = od.solve(problem, x0=_x0(problem, args.x0), method=args.method, params=params, verbose=args.verbose)
+    return _finish(args, problem, result, "solve", t0=t0, extra={"method": args.method})
+
+
+def cmd_multistart(args) -> int:
+    import optdesign as od
+
+    problem, params = _load(args.problem, _pairs(args.param, "--param"))
+    t0 = time.perf_counter()
+    result = od.multistart(problem, starts=args.starts, seed=args.seed, sampler=args.sampler, method=args.method,
+                           params=params, progress=False if args.quiet else None, **_executor_kw(args))
+    return _finish(args, problem, result, "multistart", seed=args.seed, t0=t0, extra={"method": args.method})
+
+
+def cmd_ga(args) -> int:
+    import optdesign as od
+
+    problem, params = _load(args.problem, _pairs(args.param, "--param"))
+    t0 = time.perf_counter()
+    result = od.genetic(problem, population=args.population, generations=args.generations, seed=args.seed,
+                        polish=None if args.polish == "none" else args.polish, params=params,
+                        progress=False if args.quiet else None, **_executor_kw(args))
+    return _finish(args, problem, result, "genetic", seed=args.seed, t0=t0)
+
+
+def cmd_pareto(args) -> int:
+    import optdesign as od
+
+    problem, params = _load(args.problem, _pairs(args.param, "--param"))
+    t0 = time.perf_counter()
+    kw = _executor_kw(args)
+    if args.generations is not None:
+        kw["generations"] = args.generations
+    result = od.pareto(problem, method=args.method, points=args.points, seed=args.seed, params=params,
+                       progress=False if args.quiet else None, **kw)
+    return _finish(args, problem, result, "pareto", seed=args.seed, t0=t0, extra={"method": args.method})
+
+
+def cmd_root(args) -> int:
+    import optdesign as od
+
+    problem, params = _load(args.problem, _pairs(args.param, "--param"))
+    t0 = time.perf_counter()
+    result = od.solve_root(problem, guess=_x0(problem, args.guess), params=params)
+    return _finish(args, problem, result, "root", t0=t0)
+
+
+def cmd_sweep(args) -> int:
+    import optdesign as od
+
+    problem, params = _load(args.problem, _pairs(args.param, "--param"))
+    grid = _grid(args.grid)
+    unknown = sorted(set(grid) - set(problem.parameter_names))
+    if unknown:
+        raise InputError(f"--grid names {', '.join(unknown)} are not parameters of {problem.name!r}; "
+                         f"parameters: {', '.join(problem.parameter_names) or 'none'}")
+    t0 = time.perf_counter()
+    result = od.sweep(problem, grid, params=params, progress=False if args.quiet else None, **_executor_kw(args))
+    return _finish(args, problem, result, "sweep", t0=t0)
+
+
+def cmd_reproduce(args) -> int:
+    from .report import reproduce_all
+
+    t0 = time.perf_counter()
+    res = reproduce_all(args.out or "results", only=args.only, quick=args.quick)
+    rows = res["rows"]
+    ok = sum(r["status"] == "ok" for r in rows)
+    print(f"reproduced {', '.join(res['sections'])}: {len(rows)} rows, {ok} ok, "
+          f"{sum(r['status'] == 'differs' for r in rows)} differ, {sum(r['status'] == 'open' for r in rows)} open "
+          f"in {time.perf_counter() - t0:.1f} s -> {args.out or 'results'}/")
+    return 0
+
+
+def cmd_study(args) -> int:
+    from . import study
+
+    if args.action == "show":
+        print(study.show(args.file))
+        return 0
+    if not args.csv:
+        raise InputError("study export needs --csv DIR")
+    paths = study.export(args.file, args.csv)
+    print(f"wrote {len(paths)} CSV file(s) to {args.csv}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="optdesign", description="Design optimisation with exact derivatives (CasADi).")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    def add(name, func, help_, problem=True, out=True, params=True):
+        p = sub.add_parser(name, help=help_, description=help_)
+        if problem:
+            p.add_argument("problem", metavar="PROBLEM", help="a name from `optdesign list` or a path to a .py file")
+        if params:
+            p.add_argument("--param", action="append", metavar="k=v", help="parameter or build() argument")
+        if out:
+            p.add_argument("--out", metavar="DIR", help="output directory (default out/PROBLEM/COMMAND)")
+            p.add_argument("--quiet", action="store_true", help="no progress bar")
+            p.add_argument("--strict", action="store_true", help="exit 1 when the answer is not a success")
+        p.set_defaults(func=func)
+        return p
+
+    def add_exec(p):
+        p.add_argument("--executor", choices=["serial", "process", "dask"])
+        p.add_argument("--workers", type=_positive_int)
+        p.add_argument("--scheduler", metavar="ADDRESS", help="dask scheduler address")
+        p.add_argument("--store", metavar="FILE.sqlite", help="record the study in a SQLite store")
+        p.add_argument("--resume", action="store_true", help="continue the study in --store")
+
+    add("list", cmd_list, "list the registered problems", problem=False, out=False, params=False)
+    add("show", cmd_show, "describe a problem", out=False)
+    p = add("solve", cmd_solve, "local solve from one start point")
+    p.add_argument("--x0", action="append", metavar="k=v", help="start value of a variable (user units)")
+    p.add_argument("--method", default="sqp", choices=["sqp", "ipopt", "slsqp"])
+    p.add_argument("--verbose", action="store_true", help="show solver output")
+    p = add("multistart", cmd_multistart, "local solves from many seeded start points")
+    p.add_argument("--starts", type=_positive_int, default=100)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--sampler", default="lhs", choices=["lhs", "sobol", "uniform"])
+    p.add_argument("--method", default="sqp", choices=["sqp", "ipopt", "slsqp"])
+    add_exec(p)
+    p = add("ga", cmd_ga, "genetic algorithm followed by SQP polish")
+    p.add_argument("--population", type=_positive_int, default=100)
+    p.add_argument("--generations", type=_positive_int, default=100)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--polish", default="sqp", choices=["sqp", "none"])
+    add_exec(p)
+    p = add("pareto", cmd_pareto, "Pareto front of a multi-objective problem")
+    p.add_argument("--method", default="nsga2", choices=["nsga2", "epsilon", "hybrid"])
+    p.add_argument("--points", type=_positive_int, default=50)
+    p.add_argument("--generations", type=_positive_int)
+    p.add_argument("--seed", type=int, default=0)
+    add_exec(p)
+    p = add("root", cmd_root, "solve a problem's equations")
+    p.add_argument("--guess", action="append", metavar="k=v", help="initial guess of an unknown")
+    p = add("sweep", cmd_sweep, "solve over a grid of parameters")
+    p.add_argument("--grid", action="append", metavar="k=start:stop:count", required=True)
+    add_exec(p)
+    p = add("reproduce", cmd_reproduce, "reproduce the thesis tables and figures", problem=False, params=False)
+    p.set_defaults(out=None)
+    p.add_argument("--only", metavar="NAME", help="one reproduction only")
+    p.add_argument("--quick", action="store_true", help="smaller budgets (for CI checks)")
+    p = sub.add_parser("study", help="inspect a study store", description="inspect a study store")
+    p.add_argument("action", choices=["show", "export"])
+    p.add_argument("file", metavar="FILE.sqlite")
+    p.add_argument("--csv", metavar="DIR")
+    p.set_defaults(func=cmd_study)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        print(f"optdesign: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        store = getattr(args, "store", None)
+        hint = f"; completed work is in {store}: rerun with --resume to continue" if store else ""
+        print(f"optdesign: interrupted{hint}", file=sys.stderr)
+        return 130
+    except Exception as exc:  # never a traceback for users; --debug shows it
+        if args.debug:
+            raise
+        print(f"optdesign: internal error: {type(exc).__name__}: {exc} (rerun with --debug for the traceback)",
+              file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

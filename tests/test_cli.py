@@ -1,0 +1,162 @@
+"""End-to-end command line: outputs, a user's own problem file, and one-line bad-input errors."""
+import json
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+import optdesign as od
+from optdesign import registry
+
+USER_PROBLEM = textwrap.dedent('''
+    """A user's own problem, written only against the public API."""
+    import optdesign as od
+
+
+    def build(a: float = 1.0):
+        p = od.Problem("beam", description="toy beam sizing")
+        b = p.variable("b", lower=0.01, upper=0.2, unit="m")
+        h = p.variable("h", lower=0.01, upper=0.5, unit="m")
+        load = p.parameter("load", 1000.0, unit="N")
+        p.minimize(a * b * h, name="area")
+        p.subject_to(6 * load * 2.0 / (b * h**2) <= 200e6, name="stress")
+        p.subject_to(h <= 4 * b, name="aspect")
+        p.output("stress_value", 6 * load * 2.0 / (b * h**2))
+        return p
+''')
+
+
+class Completed:
+    def __init__(self, returncode, stdout, stderr):
+        self.returncode, self.stdout, self.stderr = returncode, stdout, stderr
+
+
+def run(*args):
+    """Run the command in this process (fast); `run_subprocess` checks the real console script."""
+    import contextlib
+    import io
+
+    from optdesign.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as exc:
+            code = exc.code
+    return Completed(code, out.getvalue(), err.getvalue())
+
+
+def run_subprocess(*args):
+    return subprocess.run([sys.executable, "-m", "optdesign.cli", *args], capture_output=True, text=True)
+
+
+def test_console_entry_point_bad_input_and_success(tmp_path):
+    res = run_subprocess("multistart", "crosstube-sea", "--starts", "0")
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1 and "Traceback" not in res.stderr
+    res = run_subprocess("solve", "crosstube-sea", "--out", str(tmp_path))
+    assert res.returncode == 0 and (tmp_path / "summary.json").exists()
+
+
+@pytest.fixture()
+def user_file(tmp_path):
+    path = tmp_path / "beam.py"
+    path.write_text(USER_PROBLEM)
+    return path
+
+
+def test_list_and_show():
+    res = run("list")
+    assert res.returncode == 0 and "crosstube-sea" in res.stdout
+    res = run("show", "crosstube-sea")
+    assert res.returncode == 0 and "x1" in res.stdout and "maximize SEA" in res.stdout
+
+
+def test_solve_writes_summary_history_and_plot(tmp_path):
+    out = tmp_path / "solve"
+    res = run("solve", "crosstube-sea", "--x0", "x1=0.044", "--x0", "x2=0.005", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["problem"] == "crosstube-sea" and summary["driver"] == "solve"
+    assert summary["best"]["f"] == pytest.approx(943.05, abs=0.1)
+    assert summary["best"]["success"] is True
+    assert (out / "history.csv").exists() and (out / "history.png").stat().st_size > 1000
+    assert "SEA = 943" in res.stdout
+
+
+def test_multistart_summary_schema(tmp_path):
+    out = tmp_path / "ms"
+    res = run("multistart", "crosstube-sea", "--starts", "20", "--seed", "1", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    s = json.loads((out / "summary.json").read_text())
+    for key in ("best", "problem", "driver", "seed", "starts", "converged_to_best", "optima", "wall_time"):
+        assert key in s
+    assert s["starts"] == 20 and s["seed"] == 1 and s["converged_to_best"] == 20
+    assert s["optima"][0]["count"] == 20
+    assert any("history" in p.name for p in out.iterdir())
+    assert (out / "multistart.png").exists()
+
+
+def test_user_problem_file_through_api_and_cli(user_file, tmp_path):
+    problem = registry.load(str(user_file))
+    m = od.multistart(problem, starts=10, seed=0)
+    assert m.best.success
+    assert m.best.constraints["stress"] == pytest.approx(200e6, rel=1e-6)
+    out = tmp_path / "beam"
+    res = run("multistart", str(user_file), "--starts", "10", "--param", "load=2000", "--param", "a=2",
+              "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["best"]["params"]["load"] == 2000.0
+    assert s["best"]["f"] > 2 * m.best.f  # twice the weight factor and a heavier load
+
+
+BAD = [
+    (("multistart", "no-such-problem", "--starts", "3"), "unknown problem 'no-such-problem'"),
+    (("multistart", "crosstube-sea", "--starts", "0"), "positive integer"),
+    (("multistart", "crosstube-sea", "--starts", "-4"), "positive integer"),
+    (("solve", "crosstube-sea", "--param", "bogus=1"), "unknown parameter 'bogus'"),
+    (("solve", "crosstube-sea", "--param", "mass_limit=heavy"), "must be a number"),
+    (("solve", "crosstube-sea", "--x0", "x1=wide"), "must be a number"),
+    (("solve", "crosstube-sea", "--x0", "x9=1"), "unknown variable"),
+    (("solve", "crosstube-sea", "--method", "newton"), "invalid choice"),
+    (("solve", "missing_file.py"), "does not exist"),
+]
+
+
+@pytest.mark.parametrize("args, message", BAD)
+def test_bad_input_is_one_line_exit_2(args, message):
+    res = run(*args)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1, res.stderr
+    assert message in lines[0]
+    assert "Traceback" not in res.stderr
+
+
+@pytest.mark.parametrize("body, message", [
+    ("def build(:\n", "syntax error"),
+    ("import optdesign as od\ndef build():\n    p = od.Problem('x')\n    p.variable('a', 2, 1)\n    return p\n",
+     "lower bound 2.0 > upper bound 1.0"),
+    ("import optdesign as od\ndef build():\n    p = od.Problem('x')\n    p.variable('a', float('nan'), 1)\n"
+     "    return p\n", "NaN bound"),
+    ("import optdesign as od\ndef build():\n    p = od.Problem('x')\n    p.variable('a', 0, 1)\n    return p\n",
+     "no objective"),
+    ("raise RuntimeError('boom')\n", "failed to load: RuntimeError: boom"),
+    ("x = 1\n", "must define build"),
+])
+def test_bad_problem_files(tmp_path, body, message):
+    path = tmp_path / "user.py"
+    path.write_text(body)
+    res = run("solve", str(path))
+    assert res.returncode == 2, res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1 and message in res.stderr
+
+
+def test_reproduce_only_crosstube(tmp_path):
+    res = run("reproduce", "--only", "crosstube-sea", "--out", str(tmp_path))
+    assert res.returncode == 0, res.stderr
+    s = json.loads((tmp_path / "crosstube-sea" / "summary.json").read_text())
+    assert all(r["status"] == "ok" for r in s["rows"])
+    assert (tmp_path / "crosstube-sea" / "fig3_3_sea_vs_x2.png").exists()

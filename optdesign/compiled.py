@@ -155,6 +155,9 @@ class CompiledProblem:
         #: model(x, p) -> f, g, y, r in user units
         self.model = ca.Function("model", [x, p], [f, g, y, r], ["x", "p"], ["f", "g", "y", "r"])
         self._maps: dict[int, ca.Function] = {}
+        # One stacked output: a single DM -> numpy conversion per point evaluation.
+        self._flat = ca.Function("model_flat", [x, p], [ca.vertcat(f, g, y, r)])
+        self._splits = np.cumsum([f.numel(), g.numel(), y.numel()])
 
         # Variable scaling: bounded -> [0, 1]; unbounded -> x = scale * z.
         self.offset = np.zeros(self.nx)
@@ -181,6 +184,8 @@ class CompiledProblem:
         self._solvers: dict[tuple, Any] = {}
         self._recorders: dict[tuple, _IterationRecorder] = {}
         self._scaled_funcs: dict[tuple, ca.Function] = {}
+        self._fscales: dict[tuple, float] = {}
+        self._args_cache: tuple | None = None
 
     # -- units and parameters ----------------------------------------------------------------
     def _reference_z(self) -> np.ndarray:
@@ -251,7 +256,7 @@ class CompiledProblem:
         """Objectives, constraints, outputs and residuals at one point, in user units."""
         xv = self.x_vector(x)
         pv = self.param_vector(params) if pvec is None else np.asarray(pvec, float)
-        f, g, y, r = (np.asarray(v, float).ravel() for v in self.model(xv, pv))
+        f, g, y, r = np.split(self._flat(xv, pv).full().ravel(), self._splits)
         return {
             "objectives": self.as_dict(self.objective_names, f),
             "constraints": self.as_dict(self.constraint_names, g),
@@ -314,8 +319,11 @@ class CompiledProblem:
         """|f| at the reference point (1 if that is zero or not finite)."""
         if not self.scaling or not self.objective_names:
             return 1.0
-        f = np.asarray(self.model(self.reference_x, pvec)[0], float).ravel()[objective]
-        return float(abs(f)) if math.isfinite(f) and abs(f) > 1e-12 else 1.0
+        key = (np.asarray(pvec, float).tobytes(), objective)
+        if key not in self._fscales:
+            f = np.asarray(self.model(self.reference_x, pvec)[0], float).ravel()[objective]
+            self._fscales[key] = float(abs(f)) if math.isfinite(f) and abs(f) > 1e-12 else 1.0
+        return self._fscales[key]
 
     def _check_objective(self, objective) -> int:
         if not self.objective_names:
@@ -449,7 +457,7 @@ class CompiledProblem:
         t0 = time.perf_counter()
         sink = io.StringIO()
         with contextlib.redirect_stdout(sink) if not verbose else contextlib.nullcontext():
-            sol = solver(x0=z0, p=pnlp, lbx=zl, ubx=zu, lbg=lbg, ubg=ubg)
+            sol = solver.call(dict(self._constant_args(pnlp, zl, zu, lbg, ubg), x0=ca.DM(z0)))
         wall = time.perf_counter() - t0
         stats = solver.stats()
         zl_, zu_ = self.z_bounds()
@@ -461,16 +469,23 @@ class CompiledProblem:
             status=str(stats.get("return_status", "unknown")), nit=int(stats.get("iter_count", 0)), nfev=nfev,
             wall_time=wall, lam_g=np.asarray(sol["lam_g"], float).ravel(), lam_x=np.asarray(sol["lam_x"], float).ravel(),
         )
-        raw.kkt = self.kkt_residual(z, pnlp, raw.lam_g, raw.lam_x, objective, epsilon)
         if not raw.solver_success and raw.status in _BENIGN_STOPS:
             # sqpmethod stops with a zero step at a vertex optimum before its multipliers settle;
             # a first-order certificate with fresh multipliers tells convergence from failure.
-            cert = self.kkt_certificate(z, pnlp, lbg, ubg, objective, epsilon)
-            raw.kkt = min(raw.kkt, cert)
-            raw.solver_success = cert <= KKT_TOL
+            raw.kkt = self.kkt_certificate(z, pnlp, lbg, ubg, objective, epsilon)
+            raw.solver_success = raw.kkt <= KKT_TOL
         if rec is not None:
             raw.history = self._history_rows(rec.records, pvec, fscale, objective)
         return raw
+
+    def _constant_args(self, pnlp, zl, zu, lbg, ubg) -> dict:
+        """Solver inputs other than x0 as DMs, converted once and reused while they repeat
+        (numpy -> DM conversion costs about a third of a small SQP solve)."""
+        key = tuple(np.asarray(a, float).tobytes() for a in (pnlp, zl, zu, lbg, ubg))
+        if self._args_cache is None or self._args_cache[0] != key:
+            self._args_cache = (key, {"p": ca.DM(pnlp), "lbx": ca.DM(zl), "ubx": ca.DM(zu),
+                                      "lbg": ca.DM(lbg), "ubg": ca.DM(ubg)})
+        return self._args_cache[1]
 
     def kkt_residual(self, z, pnlp, lam_g, lam_x, objective: int = 0, epsilon: bool = False) -> float:
         """Inf-norm of the scaled Lagrangian gradient grad f + J' lam_g + lam_x."""

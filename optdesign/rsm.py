@@ -1,0 +1,830 @@
+"""Polynomial response surfaces with the statistics Minitab's RSM module reports.
+
+:func:`fit` returns a :class:`ResponseSurface`: coefficients, R², adjusted R² (thesis Eq. 3.9),
+PRESS and predicted R² (leave-one-out through the hat matrix), the coefficient table, lack of fit
+from replicated runs, predictions, and the fitted polynomial as an exact CasADi expression that a
+:class:`~optdesign.problem.Problem` can optimise. :func:`surrogate` runs the whole flow
+design -> evaluate -> fit -> surrogate Problem in one call.
+
+Term names: ``"1"`` (intercept), ``"a"``, ``"a^2"``, ``"a*b"``, ``"a^3"``, ``"a^2*b"``, ``"a*b*c"``
+for variables named ``a, b, c``. Coefficients are in the units of the ``X`` that was fitted: fit
+natural units to get an equation in natural units (like the thesis's Eqs. 3.14-3.17), or coded
+units (``Design.coded``) to get Minitab's coded-coefficient table.
+
+Numerics: the model matrix has its columns scaled to unit norm (so metres and millimetres give the
+same fit) and is solved by a Householder QR; XᵀX is never formed or inverted.
+"""
+from __future__ import annotations
+
+import csv
+import itertools
+import json
+import math
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import casadi as ca
+import numpy as np
+from scipy import linalg, stats
+
+from .errors import InputError
+from .result import jsonable, write_json
+
+MODELS = ("linear", "interaction", "quadratic", "cubic")
+SELECTIONS = (None, "backward", "stepwise")
+_ALIAS_TOL = 1e-9  # residual norm of a unit-norm column on the previous ones below which it is aliased
+
+
+# -- terms --------------------------------------------------------------------------------------
+def default_names(k: int) -> list[str]:
+    """``a, b, c, ...`` for up to 26 variables, else ``x1, x2, ...``."""
+    return [chr(97 + i) for i in range(k)] if k <= 26 else [f"x{i + 1}" for i in range(k)]
+
+
+def _check_names(names, k: int) -> list[str]:
+    if names is None:
+        return default_names(k)
+    names = [str(n) for n in names]
+    if len(names) != k:
+        raise InputError(f"names has {len(names)} entries but X has {k} columns; give one name per column")
+    bad = [n for n in names if not n or n == "1" or any(c in n for c in "*^ ")]
+    if bad:
+        raise InputError(f"variable names {bad} are not usable in term names; avoid '*', '^', spaces and '1'")
+    if len(set(names)) != k:
+        raise InputError(f"variable names must be distinct, got {names}")
+    return names
+
+
+def model_terms(model, k: int, names: Sequence[str] | None = None) -> list[tuple[int, ...]]:
+    """Exponent tuples of a model: ``"linear"``, ``"interaction"``, ``"quadratic"``, ``"cubic"`` or a list.
+
+    A list holds term names (``"1"``, ``"a^2"``, ``"a*b"``) or exponent tuples; it is used as given
+    (include ``"1"`` for an intercept). Named models always include the intercept and are ordered
+    like Minitab's: constant, linear, squares, two-way interactions, then cubic terms.
+    """
+    names = _check_names(names, k)
+    if isinstance(model, str):
+        if model not in MODELS:
+            raise InputError(f"unknown model {model!r}; choose one of {', '.join(MODELS)} or give a list of terms")
+        unit = [tuple(int(i == j) for i in range(k)) for j in range(k)]
+        terms = [(0,) * k] + unit
+        pairs = [tuple(int(i in (a, b)) for i in range(k)) for a, b in itertools.combinations(range(k), 2)]
+        if model == "interaction":
+            terms += pairs
+        if model in ("quadratic", "cubic"):
+            terms += [tuple(2 * e for e in u) for u in unit] + pairs
+        if model == "cubic":
+            terms += [tuple(3 * e for e in u) for u in unit]
+            for a, b in itertools.permutations(range(k), 2):
+                terms.append(tuple(2 if i == a else 1 if i == b else 0 for i in range(k)))
+            terms += [tuple(int(i in c) for i in range(k)) for c in itertools.combinations(range(k), 3)]
+        return terms
+    if isinstance(model, (list, tuple)):
+        if not model:
+            raise InputError("the list of model terms is empty; give e.g. ['1', 'a', 'b', 'a*b']")
+        terms = []
+        for t in model:
+            e = parse_term(t, names) if isinstance(t, str) else tuple(int(v) for v in t)
+            if len(e) != k or any(v < 0 for v in e):
+                raise InputError(f"term {t!r} must have {k} non-negative exponents")
+            if e in terms:
+                raise InputError(f"term {term_name(e, names)!r} appears twice in the model")
+            terms.append(e)
+        return terms
+    raise InputError(f"model must be one of {', '.join(MODELS)} or a list of terms, got {model!r}")
+
+
+def parse_term(text: str, names: Sequence[str]) -> tuple[int, ...]:
+    """``"a^2*b"`` -> exponent tuple over ``names`` (``"1"`` is the intercept; ``**`` works like ``^``)."""
+    k = len(names)
+    e = [0] * k
+    s = text.replace(" ", "").replace("**", "^")
+    if s in ("1", ""):
+        return tuple(e)
+    for factor in s.split("*"):
+        base, _, power = factor.partition("^")
+        if base not in names:
+            raise InputError(f"term {text!r} uses unknown variable {base!r}; variables are {', '.join(names)}")
+        try:
+            pw = int(power) if power else 1
+        except ValueError:
+            raise InputError(f"term {text!r} has a non-integer power {power!r}") from None
+        if pw < 1:
+            raise InputError(f"term {text!r} has power {pw}; use positive integer powers")
+        e[list(names).index(base)] += pw
+    return tuple(e)
+
+
+def term_name(e: Sequence[int], names: Sequence[str]) -> str:
+    """Exponent tuple -> ``"a^2*b"`` (``"1"`` for the intercept)."""
+    parts = [n if p == 1 else f"{n}^{p}" for n, p in zip(names, e) if p > 0]
+    return "*".join(parts) if parts else "1"
+
+
+def model_matrix(X, terms: Sequence[Sequence[int]]) -> np.ndarray:
+    """The model matrix: one column per term, ``prod_j X[:, j] ** e_j``."""
+    X = np.atleast_2d(np.asarray(X, float))
+    cols = [np.prod(X ** np.asarray(e, float), axis=1) if any(e) else np.ones(X.shape[0]) for e in terms]
+    return np.column_stack(cols) if cols else np.zeros((X.shape[0], 0))
+
+
+def adjusted_r2(r2: float, n: int, p: int, intercept: bool = True) -> float:
+    """Adjusted R², thesis Eq. (3.9): ``1 - (s - 1)/(s - p) (1 - R²)`` for s runs and p terms.
+
+    Without an intercept the factor is ``s/(s - p)`` (uncentred R², as statsmodels does).
+    """
+    if n - p <= 0:
+        return float("nan")
+    return 1.0 - (n - int(intercept)) / (n - p) * (1.0 - r2)
+
+
+def _ratio(a: float, b: float) -> float:
+    """a / b with an exact fit in mind: x / 0 is inf (nan for 0 / 0)."""
+    if b == 0:
+        return float("nan") if a == 0 else math.copysign(math.inf, a)
+    return float(a / b)
+
+
+def _divides(a, b) -> bool:
+    """Term ``a`` is a (proper or equal) divisor of term ``b``."""
+    return all(x <= y for x, y in zip(a, b))
+
+
+# -- least squares ------------------------------------------------------------------------------
+def _aliases(F: np.ndarray, labels: Sequence[str]) -> list[str]:
+    """Describe each column that is (numerically) a combination of the columns before it."""
+    norms = np.linalg.norm(F, axis=0)
+    out, indep = [], []
+    for j in range(F.shape[1]):
+        if norms[j] == 0:
+            out.append(f"{labels[j]} is zero at every run")
+            continue
+        col = F[:, j] / norms[j]
+        if indep:
+            A = F[:, indep] / norms[indep]
+            c, *_ = np.linalg.lstsq(A, col, rcond=None)
+            res = np.linalg.norm(col - A @ c)
+        else:
+            c, res = np.zeros(0), 1.0
+        if res < _ALIAS_TOL * max(1.0, math.sqrt(F.shape[0])):
+            coef = c * norms[j] / norms[indep]  # in the columns' own units
+            big = np.abs(c) > 1e-6 * np.abs(c).max()
+            rel = " + ".join(f"{v:.4g}*[{labels[i]}]" for v, i, b in zip(coef, indep, big) if b)
+            out.append(f"{labels[j]} = {rel}")
+        else:
+            indep.append(j)
+    return out
+
+
+@dataclass
+class _OLS:
+    beta: np.ndarray
+    se: np.ndarray
+    fitted: np.ndarray
+    resid: np.ndarray
+    hat: np.ndarray
+    sse: float
+    sst: float
+    df_resid: int
+    vif: np.ndarray
+
+
+def _ols(F: np.ndarray, y: np.ndarray, labels: Sequence[str], intercept: bool) -> _OLS:
+    n, p = F.shape
+    norms = np.linalg.norm(F, axis=0)
+    Fs = F / np.where(norms == 0, 1.0, norms)
+    # Rank check on the equilibrated matrix with column pivoting.
+    R_piv = linalg.qr(Fs, mode="r", pivoting=True)[0] if p else np.zeros((0, 0))
+    d = np.abs(np.diag(R_piv)) if p else np.zeros(0)
+    if p and (np.any(norms == 0) or d.size < p or d[-1] <= _ALIAS_TOL * max(1.0, math.sqrt(n)) * d[0]):
+        found = _aliases(F, labels)
+        detail = "; ".join(found) if found else "the model matrix is numerically singular"
+        raise InputError(f"the model is rank-deficient on these runs: {detail}. Remove the aliased terms "
+                         "from the model or add runs that separate them")
+    Q, R = np.linalg.qr(Fs)
+    gamma = linalg.solve_triangular(R, Q.T @ y)
+    beta = gamma / norms
+    fitted = Fs @ gamma
+    resid = y - fitted
+    hat = np.sum(Q * Q, axis=1)
+    sse = float(resid @ resid)
+    sst = float(np.sum((y - y.mean()) ** 2)) if intercept else float(y @ y)
+    df = n - p
+    if df > 0:
+        Rinv = linalg.solve_triangular(R, np.eye(p))
+        se = math.sqrt(sse / df) * np.linalg.norm(Rinv, axis=1) / norms
+    else:
+        se = np.full(p, np.nan)
+    vif = np.full(p, np.nan)
+    const = [j for j in range(p) if np.ptp(F[:, j]) == 0]
+    others = [j for j in range(p) if j not in const]
+    if intercept and len(others) >= 1:
+        C = F[:, others] - F[:, others].mean(axis=0)
+        C = C / np.linalg.norm(C, axis=0)
+        Rc = np.linalg.qr(C, mode="r")
+        vif[others] = np.linalg.norm(linalg.solve_triangular(Rc, np.eye(len(others))), axis=1) ** 2
+    return _OLS(beta, se, fitted, resid, hat, sse, sst, df, vif)
+
+
+# -- the response surface -----------------------------------------------------------------------
+class ResponseSurface:
+    """A fitted polynomial response surface; build it with :func:`fit`.
+
+    Attributes
+    ----------
+    names : list of str
+        Variable names (columns of X).
+    term_names : list of str
+        Terms of the (selected) model, e.g. ``["1", "a", "b", "a^2", "a*b"]``.
+    coefficients : dict
+        Term name -> estimate, in the units of the fitted X.
+    r2, r2_adj, r2_pred : float
+        R² (Eq. 3.6), adjusted R² (Eq. 3.9), predicted R² = 1 - PRESS/SST.
+    press : float
+        Sum of squared leave-one-out residuals ``e_i / (1 - h_ii)``.
+    s : float
+        Standard error of the regression, sqrt(SSE / (n - p)) (Minitab's ``S``).
+    rmse : float
+        Root mean squared residual, sqrt(SSE / n).
+    fitted, residuals, leverage : ndarray
+        Per run; leverage is the hat-matrix diagonal.
+    selection : list of dict
+        Steps of the term selection (action, term, p), empty without selection.
+    """
+
+    def __init__(self, X, y, terms, names, response="y", model="custom", select=None, alpha=0.05,
+                 selection=None, dropped_rows=()):
+        self.X = np.asarray(X, float)
+        self.y = np.asarray(y, float)
+        self.names = list(names)
+        self.terms = [tuple(t) for t in terms]
+        self.term_names = [term_name(t, self.names) for t in self.terms]
+        self.response = response
+        self.model = model
+        self.select = select
+        self.alpha = alpha
+        self.selection = list(selection or [])
+        self.dropped_rows = list(dropped_rows)
+        self.n, self.k = self.X.shape
+        self.p = len(self.terms)
+        self.intercept = (0,) * self.k in self.terms
+        F = model_matrix(self.X, self.terms)
+        r = _ols(F, self.y, self.term_names, self.intercept)
+        self._beta = r.beta
+        self.std_errors = r.se
+        self.fitted, self.residuals, self.leverage = r.fitted, r.resid, r.hat
+        self.sse, self.sst, self.df_resid = r.sse, r.sst, r.df_resid
+        self.vif = r.vif
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self.t_values = self._beta / self.std_errors
+            self.p_values = 2.0 * stats.t.sf(np.abs(self.t_values), self.df_resid) if self.df_resid > 0 \
+                else np.full(self.p, np.nan)
+        self.r2 = min(max(1.0 - self.sse / self.sst, 0.0), 1.0) if self.sst > 0 else float("nan")
+        self.r2_adj = adjusted_r2(self.r2, self.n, self.p, self.intercept)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            loo = self.residuals / (1.0 - self.leverage)
+        # A run with leverage 1 (e.g. a saturated design) has no leave-one-out prediction.
+        self.press = float(loo @ loo) if np.all(self.leverage < 1 - 1e-10) else float("inf")
+        self.r2_pred = 1.0 - self.press / self.sst if self.sst > 0 else float("nan")
+        self.s = math.sqrt(self.sse / self.df_resid) if self.df_resid > 0 else float("nan")
+        self.rmse = math.sqrt(self.sse / self.n)
+        df_reg = self.p - int(self.intercept)
+        ssr = self.sst - self.sse
+        self.f_statistic = _ratio(ssr / df_reg, self.sse / self.df_resid) \
+            if df_reg > 0 and self.df_resid > 0 else float("nan")
+        self.f_pvalue = float(stats.f.sf(self.f_statistic, df_reg, self.df_resid)) \
+            if math.isfinite(self.f_statistic) else (0.0 if self.f_statistic == math.inf else float("nan"))
+
+    # -- values ----------------------------------------------------------------------------
+    @property
+    def coefficients(self) -> dict[str, float]:
+        return {n: float(b) for n, b in zip(self.term_names, self._beta)}
+
+    def anova(self) -> list[dict]:
+        """The coefficient table: one row per term with ``term, estimate, std_error, t, p, vif``."""
+        return [{"term": n, "estimate": float(b), "std_error": float(se), "t": float(t), "p": float(pv),
+                 "vif": float(v)}
+                for n, b, se, t, pv, v in zip(self.term_names, self._beta, self.std_errors, self.t_values,
+                                              self.p_values, self.vif)]
+
+    def _groups(self):
+        """Indices of replicated runs (identical X rows)."""
+        groups: dict[tuple, list[int]] = {}
+        for i, row in enumerate(self.X):
+            groups.setdefault(tuple(np.round(row, 12)), []).append(i)
+        return list(groups.values())
+
+    @property
+    def has_replicates(self) -> bool:
+        return any(len(g) > 1 for g in self._groups())
+
+    def lack_of_fit(self) -> dict:
+        """Lack-of-fit F-test against pure error from replicated runs (e.g. BBD centre points).
+
+        Returns a dict with ``ss_lack_of_fit, df_lack_of_fit, ss_pure_error, df_pure_error, f, p``.
+        """
+        groups = self._groups()
+        df_pe = sum(len(g) - 1 for g in groups)
+        if df_pe == 0:
+            raise InputError("lack_of_fit() needs replicated runs (identical rows of X, e.g. centre points); "
+                             "this design has none: add replicates")
+        df_lof = self.df_resid - df_pe
+        if df_lof <= 0:
+            raise InputError(f"no degrees of freedom for lack of fit: {len(groups)} distinct points and "
+                             f"{self.p} terms; add distinct runs or use a smaller model")
+        ss_pe = float(sum(np.sum((self.y[g] - self.y[g].mean()) ** 2) for g in groups))
+        ss_lof = max(self.sse - ss_pe, 0.0)
+        f = _ratio(ss_lof / df_lof, ss_pe / df_pe)
+        p = float(stats.f.sf(f, df_lof, df_pe)) if math.isfinite(f) else (0.0 if f == math.inf else float("nan"))
+        return {"ss_lack_of_fit": ss_lof, "df_lack_of_fit": df_lof, "ss_pure_error": ss_pe,
+                "df_pure_error": df_pe, "f": float(f), "p": p}
+
+    def predict(self, X):
+        """Predictions at points X (n, k) in the fitted units; a single point (k,) gives a float."""
+        single = np.ndim(X) == 1
+        Xa = np.atleast_2d(np.asarray(X, float))
+        if single and self.k == 1 and Xa.shape == (1, Xa.size) and Xa.size != 1:
+            Xa = Xa.T
+            single = False
+        if Xa.ndim != 2 or Xa.shape[1] != self.k:
+            raise InputError(f"X has shape {np.shape(X)}, expected (n, {self.k}) for variables {', '.join(self.names)}")
+        out = model_matrix(Xa, self.terms) @ self._beta
+        return float(out[0]) if single else out
+
+    def expression(self, variables):
+        """The fitted polynomial as a CasADi expression.
+
+        Parameters
+        ----------
+        variables : list of CasADi expressions, dict name -> expression, or Problem
+            One per column of the fitted X, in order (symbols from ``p.variable`` or any
+            expression, e.g. coded variables). A Problem supplies its variables by name.
+        """
+        if hasattr(variables, "variables") and hasattr(variables, "symbol"):
+            variables = {n: variables.symbol(n) for n in self.names}
+        if isinstance(variables, dict):
+            missing = [n for n in self.names if n not in variables]
+            if missing:
+                raise InputError(f"no symbol given for variable(s) {', '.join(missing)}")
+            variables = [variables[n] for n in self.names]
+        variables = list(variables)
+        if len(variables) != self.k:
+            raise InputError(f"expression() needs {self.k} variables ({', '.join(self.names)}), got {len(variables)}")
+        expr = 0
+        for e, b in zip(self.terms, self._beta):
+            mono = float(b)
+            for v, pw in zip(variables, e):
+                if pw == 1:
+                    mono = mono * v
+                elif pw > 1:
+                    mono = mono * v ** pw
+            expr = expr + mono
+        if not isinstance(expr, (ca.SX, ca.MX)):
+            kind = type(variables[0]) if variables and isinstance(variables[0], (ca.SX, ca.MX)) else ca.SX
+            expr = kind(expr)
+        return expr
+
+    def equation(self, digits: int = 6) -> str:
+        """The fitted equation as text, ``y = 2622 - 13776 a + ...``."""
+        parts = []
+        for n, b in zip(self.term_names, self._beta):
+            mag = f"{abs(b):.{digits}g}"
+            body = mag if n == "1" else f"{mag} {n}"
+            parts.append(("- " if b < 0 else "+ ") + body)
+        text = " ".join(parts)
+        text = text[2:] if text.startswith("+ ") else "-" + text[2:]
+        return f"{self.response} = {text}"
+
+    # -- records ---------------------------------------------------------------------------
+    def statistics(self) -> dict:
+        return {"n": self.n, "p": self.p, "df_resid": self.df_resid, "r2": self.r2, "r2_adj": self.r2_adj,
+                "r2_pred": self.r2_pred, "press": self.press, "s": self.s, "rmse": self.rmse, "sse": self.sse,
+                "sst": self.sst, "f": self.f_statistic, "f_p": self.f_pvalue}
+
+    def to_dict(self) -> dict:
+        """JSON-ready record: model, coefficients, statistics, coefficient table, data."""
+        try:
+            lof = self.lack_of_fit()
+        except InputError:
+            lof = None  # no replicates, or no degrees of freedom left for lack of fit
+        return jsonable({
+            "response": self.response, "model": self.model, "names": self.names, "terms": self.term_names,
+            "coefficients": self.coefficients, "statistics": self.statistics(), "anova": self.anova(),
+            "lack_of_fit": lof, "select": self.select, "alpha": self.alpha, "selection": self.selection,
+            "dropped_rows": self.dropped_rows, "equation": self.equation(),
+            "data": {"X": self.X, "y": self.y},
+        })
+
+    def to_json(self, path) -> Path:
+        return write_json(self.to_dict(), path)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "ResponseSurface":
+        """Rebuild a surface from :meth:`to_dict` output (refits the stored data and terms)."""
+        names = data["names"]
+        terms = [parse_term(t, names) for t in data["terms"]]
+        return cls(data["data"]["X"], data["data"]["y"], terms, names, data.get("response", "y"),
+                   data.get("model", "custom"), data.get("select"), data.get("alpha", 0.05),
+                   data.get("selection"), data.get("dropped_rows", ()))
+
+    def summary_text(self) -> str:
+        """A Minitab-style summary: coefficients, model summary, analysis of variance, equation."""
+        w = max(8, *(len(t) for t in self.term_names))
+        L = [f"Response surface regression: {self.response} versus {', '.join(self.names)}",
+             f"model {self.model}, {self.n} runs, {self.p} terms"
+             + (f", selection {self.select} (alpha = {self.alpha:g})" if self.select else ""), "",
+             "Coefficients", f"{'Term':<{w}} {'Coef':>13} {'SE Coef':>12} {'T-Value':>9} {'P-Value':>8} {'VIF':>7}"]
+        for r in self.anova():
+            vif = "" if not math.isfinite(r["vif"]) else f"{r['vif']:.2f}"
+            L.append(f"{r['term']:<{w}} {r['estimate']:>13.6g} {r['std_error']:>12.4g} {_num(r['t']):>9} "
+                     f"{r['p']:>8.3f} {vif:>7}")
+        L += ["", "Model Summary", f"{'S':>11} {'R-sq':>8} {'R-sq(adj)':>10} {'R-sq(pred)':>11} {'PRESS':>12}",
+              f"{self.s:>11.5g} {100 * self.r2:>7.2f}% {100 * self.r2_adj:>9.2f}% {100 * self.r2_pred:>10.2f}% "
+              f"{self.press:>12.5g}", "", "Analysis of Variance",
+              f"{'Source':<16} {'DF':>4} {'SS':>13} {'MS':>13} {'F-Value':>9} {'P-Value':>8}"]
+        df_reg = self.p - int(self.intercept)
+        ssr = self.sst - self.sse
+
+        def line(src, df, ss, f=None, p=None):
+            ms = ss / df if df > 0 else float("nan")
+            tail = "" if f is None else f" {_num(f):>9} {p:>8.3f}"
+            return f"{src:<16} {df:>4d} {ss:>13.6g} {ms:>13.6g}{tail}"
+        L.append(line("Regression", df_reg, ssr, self.f_statistic, self.f_pvalue))
+        L.append(line("Error", self.df_resid, self.sse))
+        if self.has_replicates:
+            try:
+                lof = self.lack_of_fit()
+                L.append(line("  Lack-of-Fit", lof["df_lack_of_fit"], lof["ss_lack_of_fit"], lof["f"], lof["p"]))
+                L.append(line("  Pure Error", lof["df_pure_error"], lof["ss_pure_error"]))
+            except InputError:
+                pass
+        L.append(line("Total", self.n - int(self.intercept), self.sst))
+        if self.selection:
+            L += ["", "Term selection"] + [
+                f"  {s['action']} {s['term']}" + (f" (with {', '.join(s['with'])})" if s.get("with") else "")
+                + f", p = {s['p']:.4g}" for s in self.selection]
+        if self.dropped_rows:
+            L += ["", f"Dropped non-finite runs: {self.dropped_rows}"]
+        L += ["", "Regression Equation", self.equation()]
+        return "\n".join(L)
+
+    def __repr__(self) -> str:
+        return (f"ResponseSurface({self.response}: {self.p} terms in {', '.join(self.names)}, n={self.n}, "
+                f"R2={self.r2:.4f}, R2adj={self.r2_adj:.4f})")
+
+    # -- plots -----------------------------------------------------------------------------
+    def plot_predicted(self, path=None):
+        """Predicted versus actual response, with the 1:1 line."""
+        from .plotting import new_figure, save_figure
+        fig, ax = new_figure(size=(4.6, 4.2))
+        ax.plot(self.y, self.fitted, "o", color="C0")
+        lo, hi = float(min(self.y.min(), self.fitted.min())), float(max(self.y.max(), self.fitted.max()))
+        ax.plot([lo, hi], [lo, hi], "k--", lw=1)
+        ax.set_xlabel(f"actual {self.response}")
+        ax.set_ylabel(f"predicted {self.response}")
+        ax.set_title(f"R² = {self.r2:.4f}, adj. {self.r2_adj:.4f}")
+        ax.grid(True, alpha=0.3)
+        return save_figure(fig, path) if path is not None else fig
+
+    def plot_residuals(self, path=None):
+        """Residuals versus fitted values."""
+        from .plotting import new_figure, save_figure
+        fig, ax = new_figure(size=(5.2, 4.0))
+        ax.plot(self.fitted, self.residuals, "o", color="C1")
+        ax.axhline(0.0, color="k", lw=1)
+        ax.set_xlabel(f"fitted {self.response}")
+        ax.set_ylabel("residual")
+        ax.grid(True, alpha=0.3)
+        return save_figure(fig, path) if path is not None else fig
+
+    def plot_main_effects(self, path=None, center=None, points: int = 41):
+        """Predicted response along each variable's range with the others at ``center``.
+
+        ``center`` defaults to the midpoint of the fitted X's range of each variable.
+        """
+        from .plotting import new_figure, save_figure
+        lo, hi = self.X.min(axis=0), self.X.max(axis=0)
+        c = (lo + hi) / 2 if center is None else np.asarray(center, float).ravel()
+        if c.size != self.k:
+            raise InputError(f"center has {c.size} values, expected {self.k}")
+        fig, axes = new_figure(1, self.k, size=(2.4 * self.k + 0.8, 3.2), sharey=True, squeeze=False)
+        for j, ax in enumerate(axes[0]):
+            t = np.linspace(lo[j], hi[j], points)
+            P = np.tile(c, (points, 1))
+            P[:, j] = t
+            ax.plot(t, self.predict(P), color="C0")
+            ax.set_xlabel(self.names[j])
+            ax.grid(True, alpha=0.3)
+        axes[0][0].set_ylabel(self.response)
+        fig.suptitle(f"main effects on {self.response}")
+        return save_figure(fig, path) if path is not None else fig
+
+    def save(self, directory, stem: str | None = None) -> list[Path]:
+        """Write the coefficient table (CSV), the summary JSON and the three plots."""
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        stem = stem or _file_stem(self.response)
+        csv_path = d / f"{stem}_coefficients.csv"
+        with csv_path.open("w", newline="") as fh:
+            wr = csv.DictWriter(fh, fieldnames=["term", "estimate", "std_error", "t", "p", "vif"])
+            wr.writeheader()
+            for r in self.anova():
+                wr.writerow({k: (f"{v:.10g}" if isinstance(v, float) else v) for k, v in r.items()})
+        return [csv_path, self.to_json(d / f"{stem}_surface.json"),
+                self.plot_predicted(d / f"{stem}_predicted_vs_actual.png"),
+                self.plot_residuals(d / f"{stem}_residuals_vs_fitted.png"),
+                self.plot_main_effects(d / f"{stem}_main_effects.png")]
+
+
+def _num(v: float) -> str:
+    """A statistic in at most 9 characters (exact fits give astronomically large t and F)."""
+    return f"{v:.2f}" if math.isfinite(v) and abs(v) < 1e5 else f"{v:.3g}"
+
+
+def _file_stem(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_" else "_" for c in str(name)) or "response"
+
+
+# -- fitting ------------------------------------------------------------------------------------
+def _prepare(X, y, drop_nonfinite: bool):
+    if hasattr(X, "points") and hasattr(X, "names"):  # a doe.Design
+        X = X.points
+    Xa = np.asarray(X, float)
+    ya = np.asarray(y, float)
+    if Xa.ndim == 1:
+        Xa = Xa.reshape(-1, 1)
+    if Xa.ndim != 2:
+        raise InputError(f"X must be a 2-D array (runs x variables), got shape {Xa.shape}")
+    if ya.ndim == 2 and 1 in ya.shape:
+        ya = ya.ravel()
+    if ya.ndim != 1:
+        raise InputError(f"y must be 1-D (one response per run), got shape {ya.shape}; fit one response at a time")
+    if ya.shape[0] != Xa.shape[0]:
+        raise InputError(f"X has {Xa.shape[0]} runs but y has {ya.shape[0]} values; give one response per row of X")
+    bad = [int(i) for i in np.flatnonzero(~(np.isfinite(ya) & np.all(np.isfinite(Xa), axis=1)))]
+    if bad:
+        if not drop_nonfinite:
+            raise InputError(f"non-finite values in runs (rows) {bad} of X or y; fix or remove them, or pass "
+                             "drop_nonfinite=True to drop them")
+        warnings.warn(f"rsm.fit: dropped {len(bad)} run(s) with non-finite values: rows {bad}", stacklevel=3)
+        keep = np.setdiff1d(np.arange(len(ya)), bad)
+        Xa, ya = Xa[keep], ya[keep]
+    return Xa, ya, bad
+
+
+def fit(X, y, model="quadratic", names=None, select=None, alpha: float = 0.05, drop_nonfinite: bool = False,
+        response: str = "y", hierarchy: bool = True) -> ResponseSurface:
+    """Fit a polynomial response surface by least squares.
+
+    Parameters
+    ----------
+    X : array (n, k) or doe.Design
+        Runs, in any units (coefficients come out in these units). A Design supplies its
+        natural-unit points and its variable names.
+    y : array (n,)
+        One response per run.
+    model : {"linear", "interaction", "quadratic", "cubic"} or list of terms
+        Named models include the intercept; a list (``["1", "a", "a^2", "a*b"]``) is used as given.
+    names : list of str, optional
+        Variable names for the terms; default ``a, b, c, ...``.
+    select : {None, "backward", "stepwise"}
+        ``"backward"`` removes the least significant term while its p > ``alpha``. ``"stepwise"``
+        starts from the intercept, adds the most significant candidate while its p < ``alpha`` and
+        after each addition removes terms whose p > ``alpha``. Both keep the model **hierarchical**
+        by default (``hierarchy=True``, Minitab's default): a term is removed only when no remaining
+        term contains it (``a`` stays while ``a*b`` or ``a^2`` is in) and added only when its
+        divisors are in. Hierarchical selection gives the same terms in coded and natural units.
+        The intercept is never removed.
+    alpha : float
+        Significance level for selection, in (0, 1).
+    drop_nonfinite : bool
+        Drop runs with NaN/inf values (with a warning) instead of raising.
+    response : str
+        Name of the response for summaries and plots.
+    hierarchy : bool
+        Keep the model hierarchical during selection.
+
+    Returns
+    -------
+    ResponseSurface
+
+    Raises
+    ------
+    InputError
+        Mismatched shapes, non-finite values, fewer runs than terms, or a rank-deficient model
+        (the message names the aliased terms).
+    """
+    Xa, ya, bad = _prepare(X, y, drop_nonfinite)
+    if names is None and hasattr(X, "names") and hasattr(X, "points"):
+        names = X.names
+    n, k = Xa.shape
+    names = _check_names(names, k)
+    terms = model_terms(model, k, names)
+    label = model if isinstance(model, str) else "custom"
+    if select not in SELECTIONS:
+        raise InputError(f"unknown select {select!r}; choose None, 'backward' or 'stepwise'")
+    if not (isinstance(alpha, (int, float)) and 0 < alpha < 1):
+        raise InputError(f"alpha must be a number in (0, 1), got {alpha!r}")
+    if n < len(terms):
+        raise InputError(f"{n} runs are fewer than the {len(terms)} terms of the {label} model "
+                         f"({', '.join(term_name(t, names) for t in terms)}); need at least {len(terms)} runs: "
+                         "add runs or use a smaller model")
+    steps: list[dict] = []
+    if select == "backward":
+        terms, steps = _backward(Xa, ya, terms, names, alpha, hierarchy)
+    elif select == "stepwise":
+        terms, steps = _stepwise(Xa, ya, terms, names, alpha, hierarchy)
+    return ResponseSurface(Xa, ya, terms, names, response, label, select, alpha, steps, bad)
+
+
+def _pvalues(X, y, terms, names):
+    F = model_matrix(X, terms)
+    r = _ols(F, y, [term_name(t, names) for t in terms], (0,) * X.shape[1] in terms)
+    if r.df_resid <= 0:
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = r.beta / r.se
+    # An exact fit (SSE = 0) makes t infinite; treat as significant.
+    return np.where(np.isnan(t), 0.0, 2.0 * stats.t.sf(np.abs(np.nan_to_num(t, nan=0.0, posinf=1e300)), r.df_resid))
+
+
+def _removable(terms, i, hierarchy):
+    t = terms[i]
+    if not any(t):
+        return False
+    return not hierarchy or not any(j != i and _divides(t, u) for j, u in enumerate(terms))
+
+
+def _backward(X, y, terms, names, alpha, hierarchy):
+    terms = list(terms)
+    steps = []
+    while True:
+        p = _pvalues(X, y, terms, names)
+        if p is None:
+            raise InputError(f"backward elimination needs residual degrees of freedom: {X.shape[0]} runs and "
+                             f"{len(terms)} terms; add runs or start from a smaller model")
+        cand = [i for i in range(len(terms)) if _removable(terms, i, hierarchy)]
+        if not cand:
+            break
+        i = max(cand, key=lambda j: p[j])
+        if not p[i] > alpha:
+            break
+        steps.append({"action": "remove", "term": term_name(terms[i], names), "p": float(p[i])})
+        del terms[i]
+    return terms, steps
+
+
+def _stepwise(X, y, full, names, alpha, hierarchy):
+    const = (0,) * X.shape[1]
+    terms = [const] if const in full else []
+    pool = [t for t in full if t != const]
+    steps, seen = [], {frozenset(terms)}
+    for _ in range(10 * len(full) + 10):
+        changed = False
+        best = None
+        for t in pool:
+            if t in terms:
+                continue
+            # Minitab's hierarchical stepwise: a term enters with the lower-order terms it needs.
+            need = [u for u in full if hierarchy and u != t and u != const and u not in terms and _divides(u, t)]
+            trial = terms + need + [t]
+            if X.shape[0] <= len(trial):
+                continue
+            try:
+                p = _pvalues(X, y, trial, names)
+            except InputError:
+                continue  # aliased with the current terms
+            if p is not None and (best is None or p[-1] < best[1]):
+                best = (t, float(p[-1]), need)
+        if best is not None and best[1] < alpha and frozenset(terms + best[2] + [best[0]]) not in seen:
+            terms += best[2] + [best[0]]
+            steps.append({"action": "add", "term": term_name(best[0], names), "p": best[1],
+                          "with": [term_name(u, names) for u in best[2]]})
+            seen.add(frozenset(terms))
+            changed = True
+        if len(terms) > 1:
+            p = _pvalues(X, y, terms, names)
+            cand = [i for i in range(len(terms)) if _removable(terms, i, hierarchy)]
+            if p is not None and cand:
+                i = max(cand, key=lambda j: p[j])
+                if p[i] > alpha and frozenset(terms[:i] + terms[i + 1:]) not in seen:
+                    steps.append({"action": "remove", "term": term_name(terms[i], names), "p": float(p[i])})
+                    del terms[i]
+                    seen.add(frozenset(terms))
+                    changed = True
+        if not changed:
+            break
+    order = {t: i for i, t in enumerate(full)}
+    return sorted(terms, key=order.get), steps
+
+
+# -- design -> evaluate -> fit -> surrogate problem ---------------------------------------------
+@dataclass
+class Surrogate:
+    """The outcome of :func:`surrogate`: the design, the responses, the fits and the new Problem."""
+
+    problem: Any
+    surfaces: dict
+    design: Any
+    responses: dict
+    source: str
+
+    def summary_text(self) -> str:
+        lines = [f"surrogate of {self.source!r} on a {len(self.design)}-run {self.design.kind} design"]
+        for name, s in self.surfaces.items():
+            lines.append(f"  {name:<12} {s.p:>3} terms  R2 {s.r2:.6f}  R2adj {s.r2_adj:.6f}  R2pred {s.r2_pred:.6f}")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        return jsonable({"source": self.source, "design": self.design.to_dict(),
+                         "surfaces": {k: s.to_dict() for k, s in self.surfaces.items()}})
+
+    def save(self, directory) -> list[Path]:
+        paths = [write_json(self.to_dict(), Path(directory) / "surrogate.json")]
+        for name, s in self.surfaces.items():
+            paths += s.save(directory, _file_stem(name))
+        return paths
+
+
+def surrogate(problem, design="bbd", *, evaluate=None, model="quadratic", select=None, alpha: float = 0.05,
+              executor=None, name: str | None = None, progress: bool | None = None, drop_nonfinite: bool = False,
+              **design_kw) -> Surrogate:
+    """Design -> evaluate -> fit -> a surrogate Problem, in one call.
+
+    Every objective, constraint and output of ``problem`` is evaluated on the design, fitted with
+    :func:`fit`, and declared again in a new Problem (same variables, senses and limits) as the
+    fitted polynomial. The surrogate is built at the problem's default parameter values.
+
+    Parameters
+    ----------
+    problem : Problem
+        Supplies the variables (bounds give the design's natural units), the responses and the
+        limits. Its own expressions are the "expensive model" unless ``evaluate`` is given.
+    design : str or doe.Design
+        A design kind for :func:`optdesign.doe.design` (``design_kw`` are passed on), or a Design.
+    evaluate : callable, optional
+        ``evaluate(point: dict) -> dict`` returning a value for every objective, constraint and
+        output name (a simulator); mapped over the points with ``executor``. Default: evaluate the
+        problem's expressions in one mapped CasADi call.
+    model, select, alpha : see :func:`fit`.
+
+    Returns
+    -------
+    Surrogate with ``problem`` (the surrogate od.Problem), ``surfaces``, ``design``, ``responses``.
+    """
+    from . import doe
+    from .compiled import compile as _compile
+    from .problem import Problem, bounded
+    if not isinstance(problem, Problem):
+        raise InputError(f"surrogate() needs an od.Problem, got {type(problem).__name__}")
+    if problem.equations:
+        raise InputError(f"problem {problem.name!r} declares equations; surrogate() handles objectives, "
+                         "constraints and outputs only")
+    d = design if isinstance(design, doe.Design) else doe.design(problem, design, **design_kw)
+    if isinstance(design, doe.Design) and design_kw:
+        raise InputError(f"design options {sorted(design_kw)} given with a ready Design; pass a kind instead")
+    if d.names != problem.variable_names:
+        raise InputError(f"design variables {d.names} differ from the problem's {problem.variable_names}")
+    objs = [o.name for o in problem.objectives]
+    cons = [c.name for c in problem.constraints]
+    outs = list(problem.outputs)
+    wanted = objs + cons + outs
+    if evaluate is None:
+        cp = _compile(problem)
+        ev = cp.evaluate_batch(d.points)
+        cols = np.hstack([ev["f"], ev["g"], ev["y"]])
+        responses = {n: cols[:, i] for i, n in enumerate(wanted)}
+    else:
+        from .execution import get_executor, progress_bar
+        ex = get_executor(executor)
+        rows: list[Any] = [None] * len(d)
+        pts = [dict(zip(d.names, map(float, x))) for x in d.points]
+        with progress_bar(len(pts), f"evaluate {problem.name}", progress) as bar:
+            for i, val in ex.map(evaluate, pts, progress=bar):
+                rows[i] = val
+        for i, r in enumerate(rows):
+            missing = [n for n in wanted if not isinstance(r, dict) or n not in r]
+            if missing:
+                raise InputError(f"evaluate() returned no value for {missing} at run {i}; it must return a dict "
+                                 f"with keys {wanted}")
+        responses = {n: np.array([float(r[n]) for r in rows]) for n in wanted}
+    surfaces = {n: fit(d.points, responses[n], model=model, names=d.names, select=select, alpha=alpha,
+                       response=n, drop_nonfinite=drop_nonfinite) for n in wanted}
+    s = Problem(name or f"{problem.name}-surrogate",
+                description=f"{model} response-surface surrogate of {problem.name} ({len(d)}-run {d.kind} design)")
+    xs = [s.variable(v.name, v.lower, v.upper, unit=v.unit, label=v.label, scale=v.scale,
+                     display_unit=v.display_unit, display_factor=v.display_factor) for v in problem.variables]
+
+    def clean(n):  # vector constraints are named "g[0]"; Problem names must be identifiers
+        return n.replace("[", "_").replace("]", "")
+    for o in problem.objectives:
+        expr = surfaces[o.name].expression(xs)
+        (s.maximize if o.sense == "max" else s.minimize)(expr, name=clean(o.name), unit=o.unit)
+    for c in problem.constraints:
+        s.subject_to(bounded(c.lower, surfaces[c.name].expression(xs), c.upper), name=clean(c.name))
+    for n in outs:
+        s.output(clean(n), surfaces[n].expression(xs), unit=problem.output_units.get(n))
+    s.metadata["surrogate_of"] = problem.name
+    return Surrogate(problem=s, surfaces=surfaces, design=d, responses=responses, source=problem.name)

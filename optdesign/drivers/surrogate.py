@@ -1,0 +1,538 @@
+"""Surrogate-based optimisation of an expensive simulator, with verification and refinement.
+
+The thesis's Chapter 3 method as a driver, plus a trust-region refinement the thesis lacks::
+
+    design (BBD, 27 runs) -> evaluate the simulator (executor) -> fit a response surface per
+    response (R², adj. R², pred. R²) -> symbolic surrogate od.Problem -> multistart SQP ->
+    verify the optimum with the simulator (Table 3.3)
+
+When verification fails (objective off by more than ``tolerance``, or a constraint violated on the
+simulator), the driver adds runs in a trust region around the optimum, refits on the runs inside
+it, re-solves the surrogate inside the region, and verifies again; the region shrinks every round
+until the optimum verifies or the budget is spent. Every round is recorded.
+
+Usage::
+
+    import optdesign as od
+    spec = od.SurrogateSpec(variables={"x1": (0.030, 0.044), "x2": (0.002, 0.008)},
+                            objective="SEA", sense="max",
+                            constraints={"mass": ("<=", 9.06), "delta_max": ("<=", 0.350)})
+    res = od.surrogate_optimize(spec, simulate)           # simulate(x: dict) -> dict
+    res.best.x, res.verified, res.rounds
+
+A Problem can serve as the specification: its variables, and the *names*, senses and limits of
+its objective and constraints (the response names the simulator returns), e.g. the thesis problem
+``problems.crosstube_sea.build()``; its expressions are not used.
+"""
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..result import Result, jsonable, write_json
+
+__all__ = ["SurrogateSpec", "SurrogateResult", "surrogate_optimize"]
+
+_OPS = ("<=", ">=", "==")
+
+
+@dataclass
+class SurrogateSpec:
+    """What to optimise: variables with bounds, one objective and constrained responses.
+
+    Parameters
+    ----------
+    variables : dict
+        Name -> (lower, upper) in the simulator's units.
+    objective : str
+        Name of the response to optimise.
+    sense : {"max", "min"}
+    constraints : dict
+        Response name -> (op, limit) with op in ``<=``, ``>=``, ``==``, or (lower, upper).
+    outputs : list of str
+        Further responses to fit and report (not constrained).
+    units : dict
+        Optional variable units (for labels).
+    """
+
+    variables: dict
+    objective: str
+    sense: str = "min"
+    constraints: dict = field(default_factory=dict)
+    outputs: list = field(default_factory=list)
+    units: dict = field(default_factory=dict)
+    name: str = "simulator"
+
+    def __post_init__(self):
+        if not isinstance(self.variables, dict) or not self.variables:
+            raise InputError("SurrogateSpec.variables must be a non-empty dict name -> (lower, upper)")
+        clean = {}
+        for k, b in self.variables.items():
+            try:
+                lo, hi = (float(v) for v in b)
+            except (TypeError, ValueError):
+                raise InputError(f"bounds of variable {k!r} must be (lower, upper), got {b!r}") from None
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise InputError(f"variable {k!r} needs finite bounds with lower < upper, got ({lo}, {hi})")
+            clean[str(k)] = (lo, hi)
+        self.variables = clean
+        if self.sense not in ("min", "max"):
+            raise InputError(f"sense must be 'min' or 'max', got {self.sense!r}")
+        if not isinstance(self.objective, str) or not self.objective:
+            raise InputError(f"objective must be a response name, got {self.objective!r}")
+        cons = {}
+        for k, c in dict(self.constraints).items():
+            if not (isinstance(c, (tuple, list)) and len(c) == 2):
+                raise InputError(f"constraint {k!r} must be (op, limit) or (lower, upper), got {c!r}")
+            a, b = c
+            if a in _OPS:
+                lim = float(b)
+                lo, hi = {"<=": (-math.inf, lim), ">=": (lim, math.inf), "==": (lim, lim)}[a]
+            else:
+                lo = -math.inf if a is None else float(a)
+                hi = math.inf if b is None else float(b)
+                if lo > hi:
+                    raise InputError(f"constraint {k!r} has lower {lo} > upper {hi}")
+            cons[str(k)] = (lo, hi)
+        self.constraints = cons
+        self.outputs = [str(o) for o in self.outputs if o != self.objective and o not in cons]
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.variables)
+
+    @property
+    def responses(self) -> list[str]:
+        return [self.objective] + list(self.constraints) + list(self.outputs)
+
+    @classmethod
+    def from_problem(cls, problem, outputs=(), objective: int = 0) -> "SurrogateSpec":
+        """Variables and objective/constraint names, senses and limits of a Problem."""
+        if not (hasattr(problem, "variables") and hasattr(problem, "objectives")):
+            raise InputError(f"expected an od.Problem or SurrogateSpec, got {type(problem).__name__}")
+        if not problem.objectives:
+            raise InputError(f"problem {problem.name!r} declares no objective; the spec needs one")
+        o = problem.objectives[objective]
+        return cls(variables={v.name: (v.lower, v.upper) for v in problem.variables}, objective=o.name,
+                   sense=o.sense, constraints={c.name: (c.lower, c.upper) for c in problem.constraints},
+                   outputs=list(outputs), units={v.name: v.unit for v in problem.variables}, name=problem.name)
+
+    @classmethod
+    def coerce(cls, spec, outputs=()) -> "SurrogateSpec":
+        if isinstance(spec, cls):
+            if outputs:
+                spec = cls(spec.variables, spec.objective, spec.sense, spec.constraints,
+                           list(spec.outputs) + list(outputs), spec.units, spec.name)
+            return spec
+        if isinstance(spec, dict):
+            try:
+                return cls(**{**spec, "outputs": list(spec.get("outputs", [])) + list(outputs)})
+            except TypeError as exc:
+                raise InputError(f"bad surrogate spec dict: {exc}; keys are variables, objective, sense, "
+                                 "constraints, outputs") from None
+        return cls.from_problem(spec, outputs)
+
+    def to_dict(self) -> dict:
+        return jsonable({"name": self.name, "variables": self.variables, "objective": self.objective,
+                         "sense": self.sense, "constraints": self.constraints, "outputs": self.outputs})
+
+
+@dataclass
+class SurrogateResult:
+    """Outcome of :func:`surrogate_optimize`.
+
+    Attributes
+    ----------
+    best : Result
+        The surrogate optimum of the last round (x, f on the surrogate, constraints, ...).
+    verified : bool
+        Whether the simulator confirmed it (objective within ``tolerance``, constraints satisfied).
+    simulator : dict
+        Simulator responses at ``best.x`` (``feasible`` and ``rel_error`` added).
+    surrogate : dict
+        Surrogate predictions of every response at ``best.x``.
+    rounds : list of dict
+        One record per round: trust region, runs, fit statistics, optimum, verification.
+    evaluations : list of Evaluation
+        Every simulator run, failed ones included (``ok=False`` with a message).
+    surfaces : dict
+        Response name -> the last round's ResponseSurface.
+    problem : Problem
+        The last round's surrogate Problem.
+    round_surfaces : list of dict
+        The surfaces of every round (``round_surfaces[0]`` is the global first-design fit).
+    """
+
+    spec: SurrogateSpec
+    best: Result
+    verified: bool
+    simulator: dict
+    surrogate: dict
+    rounds: list
+    evaluations: list
+    surfaces: dict
+    problem: Any
+    design: Any
+    wall_time: float
+    message: str
+    round_surfaces: list = field(default_factory=list)
+
+    @property
+    def x(self) -> dict:
+        return self.best.x
+
+    @property
+    def f(self) -> float:
+        return self.best.f
+
+    @property
+    def failures(self) -> list:
+        return [e for e in self.evaluations if not e.ok]
+
+    def fits(self, round: int = -1) -> dict:
+        return self.rounds[round]["fits"]
+
+    def to_dict(self) -> dict:
+        return jsonable({
+            "driver": "surrogate", "spec": self.spec.to_dict(), "best": self.best.to_dict(),
+            "verified": self.verified, "message": self.message, "surrogate": self.surrogate,
+            "simulator": self.simulator, "rounds": self.rounds, "evaluations": len(self.evaluations),
+            "failed_evaluations": [e.to_dict() for e in self.failures], "wall_time": self.wall_time,
+            "surfaces": {k: {"terms": s.term_names, "coefficients": s.coefficients, "equation": s.equation()}
+                         for k, s in self.surfaces.items()},
+        })
+
+    def to_json(self, path) -> Path:
+        return write_json(self.to_dict(), path)
+
+    def evaluations_csv(self, path) -> Path:
+        import csv
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        names, resp = self.spec.names, self.spec.responses
+        with path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["index", "round", *names, *resp, "ok", "message", "wall_time"])
+            for e in self.evaluations:
+                w.writerow([e.index, e.round, *[e.x[n] for n in names],
+                            *[e.responses.get(r, "") for r in resp], e.ok, e.message, f"{e.wall_time:.4g}"])
+        return path
+
+    def rounds_csv(self, path) -> Path:
+        import csv
+
+        path = Path(path)
+        rows = []
+        for r in self.rounds:
+            row = {"round": r["round"], "radius": r["radius"], "new_runs": r["new_runs"], "fit_runs": r["fit_runs"],
+                   "f_surrogate": r["surrogate"].get(self.spec.objective), "f_simulator":
+                       r["simulator"].get(self.spec.objective), "rel_error": r["rel_error"],
+                   "feasible": r["feasible"], "verified": r["verified"]}
+            row.update({f"x.{k}": v for k, v in r["x"].items()})
+            rows.append(row)
+        with path.open("w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(rows[0]) if rows else ["round"])
+            w.writeheader()
+            w.writerows(rows)
+        return path
+
+    def save(self, directory) -> list[Path]:
+        """Write ``surrogate_history.csv`` (rounds), ``evaluations.csv`` and a parity plot per response."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        paths = [self.rounds_csv(directory / "surrogate_history.csv"),
+                 self.evaluations_csv(directory / "evaluations.csv")]
+        for name in self.surfaces:
+            paths.append(self.plot_parity(name, directory / f"parity_{_stem(name)}.png"))
+        return paths
+
+    def plot_parity(self, response: str, path=None):
+        """Simulator against surrogate at the runs of the last fit."""
+        from ..plotting import new_figure, save_figure
+
+        s = self.surfaces[response]
+        fig, ax = new_figure(size=(4.4, 4.2))
+        ax.plot(s.y, s.fitted, "o", ms=4, label="fitted runs")
+        lo, hi = float(min(s.y.min(), s.fitted.min())), float(max(s.y.max(), s.fitted.max()))
+        ax.plot([lo, hi], [lo, hi], "k--", lw=1)
+        ax.set_xlabel(f"simulator {response}")
+        ax.set_ylabel(f"surrogate {response}")
+        ax.set_title(f"{response}: R2 {s.r2:.4f}, adj {s.r2_adj:.4f}, pred {s.r2_pred:.4f}", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        return save_figure(fig, path) if path is not None else fig
+
+    def summary_text(self) -> str:
+        obj = self.spec.objective
+        xs = ", ".join(f"{k}={v:.6g}" for k, v in self.best.x.items())
+        lines = [f"surrogate optimisation of {self.spec.name!r}: {len(self.rounds)} round(s), "
+                 f"{len(self.evaluations)} simulator runs ({len(self.failures)} failed), "
+                 f"{'verified' if self.verified else 'NOT verified'}",
+                 f"  x* = ({xs})",
+                 f"  {obj}: surrogate {self.surrogate.get(obj, float('nan')):.6g}, "
+                 f"simulator {self.simulator.get(obj, float('nan')):.6g} "
+                 f"(rel. error {self.simulator.get('rel_error', float('nan')):.3%})",
+                 f"  {self.message}"]
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (f"SurrogateResult(f={self.best.f:.6g}, verified={self.verified}, rounds={len(self.rounds)}, "
+                f"evaluations={len(self.evaluations)})")
+
+
+def _stem(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
+
+
+def _template_problem(spec: SurrogateSpec, box=None, name=None):
+    """A Problem with the spec's variables (bounds ``box`` if given), for designs and surrogates."""
+    from ..problem import Problem
+
+    p = Problem(name or f"{spec.name}-surrogate", description=f"response-surface surrogate of {spec.name}")
+    syms = {}
+    for k, (lo, hi) in spec.variables.items():
+        if box is not None:
+            lo, hi = box[k]
+        syms[k] = p.variable(k, lower=lo, upper=hi, unit=spec.units.get(k))
+    return p, syms
+
+
+def _fit_all(spec, X, Y, model, select, alpha):
+    from .. import rsm
+
+    surfaces = {}
+    for j, name in enumerate(spec.responses):
+        surfaces[name] = rsm.fit(X, Y[:, j], model=model, names=spec.names, select=select, alpha=alpha,
+                                 response=name)
+    return surfaces
+
+
+def _surrogate_problem(spec, surfaces, box, round_no):
+    from ..problem import bounded
+
+    p, syms = _template_problem(spec, box, name=f"{spec.name}-surrogate-r{round_no}")
+    xs = [syms[k] for k in spec.names]
+    obj = surfaces[spec.objective].expression(xs)
+    (p.maximize if spec.sense == "max" else p.minimize)(obj, name=spec.objective)
+    for c, (lo, hi) in spec.constraints.items():
+        p.subject_to(bounded(lo, surfaces[c].expression(xs), hi), name=c)
+    for o in spec.outputs:
+        p.output(o, surfaces[o].expression(xs))
+    return p
+
+
+def _fit_stats(s) -> dict:
+    return {"r2": s.r2, "r2_adj": s.r2_adj, "r2_pred": s.r2_pred, "terms": len(s.term_names),
+            "term_names": list(s.term_names), "rmse": s.rmse, "n": s.n}
+
+
+def _violations(spec, values: dict, rtol: float) -> dict:
+    """Constraint name -> violation (> 0 means violated beyond ``rtol`` of the limit's size)."""
+    out = {}
+    for c, (lo, hi) in spec.constraints.items():
+        v = values.get(c, float("nan"))
+        if not math.isfinite(v):
+            out[c] = float("inf")
+            continue
+        viol = max(lo - v if math.isfinite(lo) else 0.0, v - hi if math.isfinite(hi) else 0.0, 0.0)
+        scale = max(abs(b) for b in (lo, hi) if math.isfinite(b)) if any(math.isfinite(b) for b in (lo, hi)) else 1.0
+        out[c] = viol if viol > rtol * max(scale, 1e-12) else 0.0
+    return out
+
+
+def surrogate_optimize(spec, simulator, *, design="bbd", design_options: dict | None = None, model="quadratic",
+                       select=None, alpha: float = 0.05, outputs=(), starts: int = 50, seed: int = 0,
+                       method: str = "sqp", tolerance: float = 0.02, constraint_tolerance: float = 1e-3,
+                       max_rounds: int = 6, max_evaluations: int | None = 250, trust_radius: float = 0.25,
+                       shrink: float = 0.5, refine_design="bbd", refine_options: dict | None = None,
+                       executor=None, workers: int | None = None, scheduler: str | None = None,
+                       progress: bool | None = None) -> SurrogateResult:
+    """Optimise an expensive simulator through response surfaces, verified and refined.
+
+    Parameters
+    ----------
+    spec : SurrogateSpec, dict or Problem
+        Variables with bounds, the objective response and its sense, constrained responses.
+    simulator : callable or optdesign.simulators.Command
+        ``simulate(x: dict) -> dict`` returning at least every response of the spec.
+    design : str or doe.Design
+        First-round design kind for :func:`optdesign.doe.design` (default ``"bbd"``; with the
+        default ``design_options`` that is 27 runs for 4 variables: ``center=3``).
+    model, select, alpha
+        Response-surface model and term selection (see :func:`optdesign.rsm.fit`).
+    outputs : sequence of str
+        Extra responses to fit and report.
+    starts, seed, method
+        Multistart on each surrogate (seeded; ``method`` as in :func:`optdesign.solve`).
+    tolerance : float
+        Verification: relative objective difference allowed between surrogate and simulator
+        (relative to the simulator's value, floored at 1e-6 of the largest |objective| seen).
+    constraint_tolerance : float
+        Verification: a constraint counts as violated on the simulator when it exceeds its limit
+        by more than this fraction of the limit.
+    max_rounds : int
+        Rounds including the first (1 = the thesis's method: no refinement).
+    max_evaluations : int or None
+        Simulator budget; a refinement round that would exceed it is not started.
+    trust_radius, shrink : float
+        Half-width of the first refinement region as a fraction of each variable's range, and
+        the factor applied after every refinement round.
+    refine_design, refine_options
+        Design kind placed in each trust region (default a Box-Behnken with one centre run).
+    executor, workers, scheduler
+        Where simulator runs execute (see :mod:`optdesign.execution`).
+
+    Returns
+    -------
+    SurrogateResult
+    """
+    from .. import doe
+    from ..execution import get_executor
+    from ..simulators import as_simulator, evaluate_points
+    from .multistart import multistart
+
+    t0 = time.perf_counter()
+    spec = SurrogateSpec.coerce(spec, outputs)
+    simulator = as_simulator(simulator)
+    for name, val, ok in (("tolerance", tolerance, tolerance > 0), ("trust_radius", trust_radius, 0 < trust_radius <= 1),
+                          ("shrink", shrink, 0 < shrink < 1), ("constraint_tolerance", constraint_tolerance,
+                                                                constraint_tolerance >= 0)):
+        if not (isinstance(val, (int, float)) and ok):
+            raise InputError(f"{name}={val!r} is out of range; see the surrogate_optimize docstring")
+    if not isinstance(max_rounds, int) or max_rounds < 1:
+        raise InputError(f"max_rounds must be a positive integer, got {max_rounds!r}")
+    names = spec.names
+    lo = np.array([spec.variables[k][0] for k in names])
+    hi = np.array([spec.variables[k][1] for k in names])
+    span = hi - lo
+    template, _ = _template_problem(spec)
+    if isinstance(design, doe.Design):
+        d0 = design
+    else:
+        opts = dict(design_options or ({"center": 3} if design in ("bbd", "box_behnken") else {}))
+        d0 = doe.design(template, design, **opts)
+    if max_evaluations is not None and len(d0) > max_evaluations:
+        raise InputError(f"the first design has {len(d0)} runs but max_evaluations is {max_evaluations}; "
+                         "raise the budget or use a smaller design")
+
+    own_executor = not (executor is not None and not isinstance(executor, str))
+    ex = get_executor(executor, workers=workers, scheduler=scheduler)
+    evaluations = []
+    rounds: list[dict] = []
+    round_surfaces: list[dict] = []
+
+    def run(points, round_no):
+        evs = evaluate_points(simulator, points, responses=spec.responses, executor=ex, progress=progress,
+                              start_index=len(evaluations), round=round_no, warn=False)
+        failed = [e for e in evs if not e.ok]
+        if failed:
+            lines = "; ".join(f"run {e.index}: {e.message}" for e in failed[:5])
+            warnings.warn(f"round {round_no}: {len(failed)} of {len(evs)} simulator run(s) failed and are excluded "
+                          f"from the fit: {lines}", UserWarning, stacklevel=3)
+        evaluations.extend(evs)
+        return evs
+
+    try:
+        center, radius = None, None
+        best = sim_vals = sur_vals = surfaces = sproblem = None
+        verified = False
+        message = ""
+        for round_no in range(max_rounds):
+            if round_no == 0:
+                new_pts = d0.as_dicts()
+                box = {k: spec.variables[k] for k in names}
+            else:
+                radius = trust_radius * shrink ** (round_no - 1)
+                blo = np.maximum(lo, center - radius * span)
+                bhi = np.minimum(hi, center + radius * span)
+                # keep a minimum width where the centre sits on a bound
+                blo = np.where(bhi - blo < 1e-9 * span, np.maximum(lo, bhi - 1e-6 * span), blo)
+                box = {k: (float(a), float(b)) for k, a, b in zip(names, blo, bhi)}
+                tp, _ = _template_problem(spec, box)
+                ropts = dict(refine_options or ({"center": 1} if refine_design in ("bbd", "box_behnken") else {}))
+                new_pts = doe.design(tp, refine_design, **ropts).as_dicts()
+                if max_evaluations is not None and len(evaluations) + len(new_pts) + 1 > max_evaluations:
+                    message = (f"stopped before round {round_no}: it needs {len(new_pts) + 1} runs and only "
+                               f"{max_evaluations - len(evaluations)} remain of max_evaluations={max_evaluations}")
+                    break
+            run(new_pts, round_no)
+            ok = [e for e in evaluations if e.ok]
+            X_all = np.array([[e.x[k] for k in names] for e in ok])
+            Y_all = np.array([[e.responses[r] for r in spec.responses] for e in ok])
+            if round_no == 0:
+                X, Y = X_all, Y_all
+            else:
+                blo = np.array([box[k][0] for k in names])
+                bhi = np.array([box[k][1] for k in names])
+                # fit on the runs in (a margin around) the trust region, topped up with the nearest runs
+                dist = np.max(np.abs((X_all - center) / span), axis=1)
+                inside = dist <= 1.5 * radius + 1e-12
+                need = 2 * len(surfaces[spec.objective].term_names) + 2 if surfaces else 0
+                if inside.sum() < need:
+                    inside = dist <= np.sort(dist)[min(need, len(dist)) - 1] + 1e-12
+                X, Y = X_all[inside], Y_all[inside]
+            try:
+                surfaces = _fit_all(spec, X, Y, model, select, alpha)
+            except InputError as exc:
+                message = f"round {round_no}: fitting failed: {exc}"
+                rounds.append({"round": round_no, "box": box, "radius": radius, "new_runs": len(new_pts),
+                               "fit_runs": int(len(X)), "fits": {}, "x": {}, "surrogate": {}, "simulator": {},
+                               "rel_error": None, "feasible": False, "verified": False, "message": message})
+                break
+            round_surfaces.append(surfaces)
+            sproblem = _surrogate_problem(spec, surfaces, box, round_no)
+            ms = multistart(sproblem, starts=starts, seed=seed + round_no, method=method, history=False,
+                            progress=False)
+            best = ms.best
+            xstar = {k: float(best.x[k]) for k in names}
+            xv = np.array([xstar[k] for k in names])
+            sur_vals = {r: float(surfaces[r].predict(xv)) for r in spec.responses}
+            ver = run([xstar], round_no)[0]
+            if ver.ok:
+                sim_vals = dict(ver.responses)
+                f_sim, f_sur = sim_vals[spec.objective], sur_vals[spec.objective]
+                # relative to the simulator's value; near a zero optimum, to 1e-6 of the objective's scale
+                floor = 1e-6 * float(np.max(np.abs(Y_all[:, 0]))) if Y_all.size else 0.0
+                rel = abs(f_sur - f_sim) / max(abs(f_sim), floor, 1e-300)
+                viol = _violations(spec, sim_vals, constraint_tolerance)
+                feasible = not any(v > 0 for v in viol.values())
+                verified = bool(rel <= tolerance and feasible and best.success)
+                why = [] if rel <= tolerance else [f"objective off by {rel:.2%} > {tolerance:.2%}"]
+                why += [f"{c} violated by {v:.4g} on the simulator" for c, v in viol.items() if v > 0]
+                if not best.success:
+                    why.append(f"surrogate solve: {best.message}")
+                message = f"round {round_no}: " + ("verified" if verified else "; ".join(why))
+            else:
+                sim_vals, rel, viol, feasible, verified = {}, None, {}, False, False
+                message = f"round {round_no}: verification run failed: {ver.message}"
+            rounds.append({
+                "round": round_no, "box": box, "radius": radius, "new_runs": len(new_pts) + 1,
+                "fit_runs": int(len(X)), "fits": {r: _fit_stats(s) for r, s in surfaces.items()},
+                "x": xstar, "surrogate": sur_vals, "simulator": sim_vals, "rel_error": rel,
+                "violations": viol, "feasible": feasible, "verified": verified,
+                "surrogate_starts": ms.starts, "converged_to_best": ms.converged_to_best, "message": message,
+            })
+            if verified:
+                break
+            center = xv
+        if best is None:
+            raise InputError(f"no surrogate could be built: {message}")
+    finally:
+        if own_executor and hasattr(ex, "close"):
+            ex.close()
+    last = rounds[-1]
+    sim_out = dict(last["simulator"])
+    sim_out["feasible"] = bool(last["feasible"])
+    sim_out["rel_error"] = last["rel_error"]
+    if not verified and "stopped" not in message and len(rounds) >= max_rounds:
+        message += f" (max_rounds={max_rounds} reached)"
+    return SurrogateResult(spec=spec, best=best, verified=verified, simulator=sim_out, surrogate=dict(last["surrogate"]),
+                           rounds=rounds, evaluations=evaluations, surfaces=surfaces, problem=sproblem, design=d0,
+                           wall_time=time.perf_counter() - t0, message=message, round_surfaces=round_surfaces)

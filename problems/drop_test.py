@@ -1,0 +1,215 @@
+"""Drop test of the conventional skid gear: bilinear energy balance (thesis Chapter 2, Section 2.3).
+
+Root problem ``drop-test``: the unknown is the C.G. deflection ``delta`` [m] at which the bilinear
+gear (elastic stiffness Ke up to the yield deflection dy, then Ki) has absorbed the impact energy
+of the air-borne helicopter with rotor lift, Eq. (2.1):
+
+    E_b(delta) = 1/2 m v0^2 + m g delta (1 - L)
+
+with E_b = 1/2 Ke delta^2 for delta <= dy (Eq. 2.5) and Eq. (2.14) beyond. The branch is chosen
+symbolically (``casadi.if_else``), so one Newton solve handles both; the closed forms Eqs. (2.7) and
+(2.15), picked by the threshold velocity of Eq. (2.8), are an output (``delta_closed``) that checks
+the root. Eq. (2.7) is printed with a stray factor 2; the energy balance (2.6) it comes from has
+delta = (1-L) m g/Ke + sqrt(((1-L) m g/Ke)^2 + m v0^2/Ke), which reproduces Table 2.4 (DIGEST).
+
+Outputs: the effective mass m_e (Eq. 2.4, h = v0^2/(2g)), the impact energy (Eq. 2.1), the
+threshold velocity (Eq. 2.8), the branch (0 elastic, 1 plastic) and the load factor n (Eq. 1.2) for
+a given peak acceleration ``Ay``. Defaults are the baseline gear (Fig. 2.3, DIGEST Ch. 2).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+import optdesign as od
+
+BASELINE = {"Ke": 261891.0, "Ki": 63885.0, "dy": 0.100}                     # Fig. 2.3
+#: optimum gear, Fig. 3.13: F = 179113 d and F = 47397 d + 13500 intersect at dy = 0.1025 m
+OPTIMUM = {"Ke": 179113.0, "Ki": 47397.0, "dy": 13500.0 / (179113.0 - 47397.0)}
+DELTA_LIMIT = 0.350  # m, Section 2.6.1
+
+# Thesis tables (references only).
+TABLE_2_4 = [  # v0, m, L, analytical delta mm, ABAQUS-1 mm
+    (3.0, 1000, 0.67, 229.70, 206.59), (3.0, 1500, 0.67, 311.08, 283.41), (3.0, 2000, 0.67, 388.28, 369.82),
+    (3.0, 1000, 1.0, 207.68, 187.39), (3.0, 1500, 1.0, 271.76, 244.81), (3.0, 2000, 1.0, 329.44, 302.62),
+    (4.0, 1000, 0.67, 331.21, 316.30), (4.0, 1500, 0.67, 445.33, 447.06), (4.0, 2000, 0.67, 549.96, 478.28),
+    (4.0, 1000, 1.0, 304.48, 287.59), (4.0, 1500, 1.0, 399.10, 396.59), (4.0, 2000, 1.0, 482.50, 465.31),
+]
+TABLE_2_5 = [  # v0, m, L, ABAQUS-2 delta mm, m_e kg
+    (3.0, 1000, 0.67, 210.0, 789.6), (3.0, 1500, 0.67, 289.34, 1111.3), (3.0, 2000, 0.67, 375.20, 1397.1),
+    (3.0, 1000, 1.0, 192.14, 704.8), (3.0, 1500, 1.0, 253.65, 966.0), (3.0, 2000, 1.0, 314.29, 1186.8),
+    (4.0, 1000, 0.67, 318.75, 811.7), (4.0, 1500, 0.67, 446.86, 1144.2), (4.0, 2000, 0.67, 480.37, 1505.0),
+    (4.0, 1000, 1.0, 291.48, 736.7), (4.0, 1500, 1.0, 397.47, 1009.2), (4.0, 2000, 1.0, 467.14, 1271.6),
+]
+TABLE_2_6 = {"limit load": (0.250, 0.67, 2.0, 1427.0), "reserve energy": (0.262, 1.0, 2.44, 1220.0)}
+TABLE_2_7 = {"limit load": (2.00, 15.85, 2.32), "reserve energy": (2.44, 20.5, 2.68)}
+THRESHOLDS_TEXT = {0.67: 0.91, 1.0: 1.076}   # m/s, quoted in Section 2.6.1
+
+
+def build(m: float = 2260.0, v0: float = 2.44, L: float = 1.0, Ke: float = BASELINE["Ke"],
+          Ki: float = BASELINE["Ki"], dy: float = BASELINE["dy"], g: float = 9.81, Ay: float = 0.0) -> od.Problem:
+    """The drop-test root problem; every argument is a parameter default (changeable per solve)."""
+    p = od.Problem("drop-test", description="C.G. deflection of a bilinear skid gear in a drop test "
+                   "(thesis Eqs. 2.1-2.17)")
+    delta = p.variable("delta", lower=0.0, upper=2.0, unit="m", label="C.G. deflection", display_unit="mm",
+                       display_factor=1000.0)
+    v0_ = p.parameter("v0", v0, unit="m/s", label="sink rate")
+    m_ = p.parameter("m", m, unit="kg", label="helicopter mass")
+    L_ = p.parameter("L", L, label="rotor lift factor")
+    ke = p.parameter("Ke", Ke, unit="N/m", label="elastic stiffness")
+    ki = p.parameter("Ki", Ki, unit="N/m", label="inelastic stiffness")
+    dy_ = p.parameter("dy", dy, unit="m", label="yield deflection")
+    g_ = p.parameter("g", g, unit="m/s2")
+    ay = p.parameter("Ay", Ay, unit="m/s2", label="peak vertical acceleration")
+
+    e_air = 0.5 * m_ * v0_**2 + m_ * g_ * delta * (1 - L_)                          # (2.1)
+    e_el = 0.5 * ke * delta**2                                                      # (2.5)
+    e_pl = 0.5 * ki * delta**2 + (ke - ki) * dy_ * delta - 0.5 * (ke - ki) * dy_**2  # (2.14)
+    plastic = delta > dy_
+    # Scaled by the yield energy so that the residual tolerance is relative.
+    p.equation((ca.if_else(plastic, e_pl, e_el) - e_air) / (0.5 * ke * dy_**2) == 0, name="energy_balance")
+
+    w = (1 - L_) * m_ * g_
+    v_thr = ca.sqrt(ca.fmax(ke / m_ * (dy_**2 - 2 * w * dy_ / ke), 0.0))             # (2.8)
+    d_el = w / ke + ca.sqrt((w / ke) ** 2 + m_ * v0_**2 / ke)                        # (2.7), without the stray 2
+    kbar = ke / ki
+    b = (kbar - 1) * dy_ - w / ki
+    d_pl = (1 - kbar) * dy_ + w / ki + ca.sqrt(b**2 + (kbar - 1) * dy_**2 + m_ * v0_**2 / ki)   # (2.15)
+    h = v0_**2 / (2 * g_)
+    me = m_ * (h + (1 - L_) * delta) / (h + delta)                                  # (2.4)
+    p.output("m_e", me, unit="kg")
+    p.output("impact_energy", e_air, unit="J")
+    p.output("v_threshold", v_thr, unit="m/s")
+    p.output("branch", ca.if_else(plastic, 1, 0))
+    p.output("delta_closed", ca.if_else(v0_ > v_thr, d_pl, d_el), unit="m")
+    p.output("n", me / m_ * (ay + g_) / g_ + L_, unit="g")                          # (1.2)
+    p.output("force", ca.if_else(plastic, ke * dy_ + ki * (delta - dy_), ke * delta), unit="N")
+    p.metadata["guess"] = {"delta": 0.3}
+    return p
+
+
+def chart(gear: dict, L: float, m: float = 2260.0, v0=None, path=None, title: str | None = None):
+    """Deflection and effective mass versus sink rate (Figs. 2.4/2.5, 3.7/3.8) by ``od.sweep``.
+
+    Returns (SweepResult, figure path or None). The feasible region is delta <= 350 mm.
+    """
+    from optdesign.plotting import new_figure, save_figure
+
+    v0 = np.linspace(1.0, 5.0, 41) if v0 is None else np.asarray(v0, float)
+    sw = od.sweep(build(m=m, L=L, **gear), {"v0": v0}, sensitivities=False, progress=False)
+    if path is not None:
+        d, me, vv = sw.column("delta"), sw.column("m_e"), sw.column("v0")
+        fig, ax = new_figure()
+        ax.plot(vv, -d, "C0-", label="displacement")
+        ax.axhline(-DELTA_LIMIT, color="k", ls="--", lw=1, label="max. deflection 350 mm")
+        feasible = d <= DELTA_LIMIT
+        if feasible.any():
+            v_lim = float(vv[feasible].max())
+            ax.axvline(v_lim, color="k", ls=":", lw=1)
+            ax.axvspan(vv.min(), v_lim, color="C2", alpha=0.08, label=f"feasible (v0 <= {v_lim:.2f} m/s)")
+        ax.set_xlabel("sink rate, m/s")
+        ax.set_ylabel("displacement, m")
+        ax2 = ax.twinx()
+        ax2.plot(vv, me, "C3-", label="effective mass")
+        ax2.set_ylabel("effective mass, kg")
+        lines = ax.get_legend_handles_labels()
+        lines2 = ax2.get_legend_handles_labels()
+        ax.legend(lines[0] + lines2[0], lines[1] + lines2[1], fontsize=8, loc="lower left")
+        ax.grid(True, alpha=0.3)
+        ax.set_title(title or f"drop-test parameters, L = {L:g}")
+        path = save_figure(fig, path)
+    return sw, path
+
+
+def reproduce(out_dir: Path, quick: bool = False) -> dict:
+    """Tables 2.4-2.7 and the charts of Figs. 2.4/2.5 and 3.7/3.8."""
+    from optdesign.report import row
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows, figures, summary = [], [], {}
+
+    # Table 2.4: analytical deflections, one mapped root solve over the 12 cases (v0, L, m order).
+    sw = od.sweep(build(), {"v0": [3.0, 4.0], "L": [0.67, 1.0], "m": [1000.0, 1500.0, 2000.0]},
+                  sensitivities=False, progress=False)
+    got = {(r["v0"], r["m"], r["L"]): r for r in sw.rows()}
+    t24 = []
+    for v0, m, L, d_an, d_fe in TABLE_2_4:
+        r = got[(v0, float(m), L)]
+        ours = 1000 * r["delta"]
+        t24.append({"v0": v0, "m": m, "L": L, "delta_mm": ours, "closed_mm": 1000 * r["delta_closed"],
+                    "thesis_mm": d_an, "abaqus1_mm": d_fe, "branch": r["branch"]})
+        rows.append(row("Table 2.4", f"delta analytical v0={v0:g} m={m} L={L:g}", d_an, ours, 0.01, unit="mm",
+                        absolute=True))
+    summary["table_2_4"] = t24
+    sw.to_csv(out_dir / "table_2_4.csv")
+
+    # Table 2.5: m_e from the ABAQUS-2 deflections (Eq. 2.4), one mapped evaluation.
+    cp = od.compile(build())
+    names = cp.parameter_names
+    P = np.tile(cp.param_defaults, (len(TABLE_2_5), 1))
+    for i, (v0, m, L, _, _) in enumerate(TABLE_2_5):
+        P[i, names.index("v0")], P[i, names.index("m")], P[i, names.index("L")] = v0, m, L
+    X = np.array([[d / 1000] for *_, d, _ in TABLE_2_5])
+    me = cp.evaluate_batch(X, P=P)["y"][:, cp.output_names.index("m_e")]
+    t25 = []
+    for (v0, m, L, d, me_t), me_o in zip(TABLE_2_5, me):
+        t25.append({"v0": v0, "m": m, "L": L, "delta_abaqus2_mm": d, "m_e": float(me_o), "thesis": me_t})
+        rows.append(row("Table 2.5", f"m_e v0={v0:g} m={m} L={L:g}", me_t, float(me_o), 0.002, unit="kg"))
+    summary["table_2_5"] = t25
+
+    # Table 2.6 / 2.7: effective masses of the two certification drops and their load factors.
+    t26 = {}
+    for test, (dmax, L, v0, me_t) in TABLE_2_6.items():
+        ev = cp.evaluate({"delta": dmax}, params={"v0": v0, "L": L})
+        root = od.solve_root(build(L=L, v0=v0), sensitivities=False)
+        t26[test] = {"delta_max_mm": 1000 * dmax, "L": L, "v0": v0, "m_e": ev["outputs"]["m_e"], "thesis": me_t,
+                     "chart_delta_mm": 1000 * root.x["delta"], "chart_m_e": root.outputs["m_e"]}
+        note = "" if abs(ev["outputs"]["m_e"] / me_t - 1) <= 0.005 else (
+            "Eq. (2.4) at the tabulated 262 mm; the thesis's 1220 kg corresponds to about 257 mm, "
+            "the ABAQUS peak of Fig. 2.6")
+        rows.append(row("Table 2.6", f"m_e {test}", me_t, ev["outputs"]["m_e"], 0.005, unit="kg", note=note))
+    summary["table_2_6"] = t26
+    t27 = {}
+    for test, (v0, ay, n_t) in TABLE_2_7.items():
+        dmax, L, _, _ = TABLE_2_6[test]
+        n = cp.evaluate({"delta": dmax}, params={"v0": v0, "L": L, "Ay": ay})["outputs"]["n"]
+        t27[test] = {"Ay": ay, "n": n, "thesis": n_t}
+        rows.append(row("Table 2.7", f"n {test}", n_t, n, 0.01, unit="g"))
+    summary["table_2_7"] = t27
+
+    # Threshold velocities (Eq. 2.8) against the text's 0.91 / 1.076 m/s.
+    thr = {}
+    for L, v_text in THRESHOLDS_TEXT.items():
+        v = cp.evaluate({"delta": 0.1}, params={"L": L})["outputs"]["v_threshold"]
+        thr[str(L)] = {"ours": v, "text": v_text}
+        note = "" if abs(v / v_text - 1) <= 0.01 else (
+            "Eq. (2.8) with the Fig. 2.3 gear gives this; the text's 0.91 m/s does not follow from it (DIGEST)")
+        rows.append(row("Sec. 2.6.1", f"threshold velocity L={L:g}", v_text, v, 0.01, unit="m/s", note=note))
+    summary["v_threshold"] = thr
+
+    # Charts: baseline (Figs. 2.4/2.5) and optimum gear (Figs. 3.7/3.8).
+    charts = {}
+    for gear_name, gear, figs in (("baseline", BASELINE, ("fig_2_4", "fig_2_5")),
+                                  ("optimum", OPTIMUM, ("fig_3_7", "fig_3_8"))):
+        for L, fig in zip((0.67, 1.0), figs):
+            swc, path = chart(gear, L, path=out_dir / f"{fig}_{gear_name}_L{L:g}.png",
+                              title=f"{gear_name} gear, L = {L:g} ({fig.replace('_', ' ', 1).replace('_', '.')})")
+            figures.append(path)
+            d = swc.column("delta")
+            feasible = swc.column("v0")[d <= DELTA_LIMIT]
+            charts[f"{gear_name}_L{L:g}"] = {"v0_max_feasible": float(feasible.max()) if feasible.size else None,
+                                             "all_solved": swc.success}
+    summary["charts"] = charts
+    # Section 3.9: the optimum gear at 2.0 m/s, L = 2/3 overshoots 350 mm by 5 mm with m_e = 1298 kg.
+    r = od.solve_root(build(v0=2.0, L=0.67, **OPTIMUM), sensitivities=False)
+    rows.append(row("Sec. 3.9", "optimum gear delta at 2.0 m/s, L=0.67", 355.0, 1000 * r.x["delta"], 0.03, unit="mm",
+                    note="bilinear idealisation of Fig. 3.13; the thesis value is ABAQUS"))
+    rows.append(row("Sec. 3.9", "optimum gear m_e at 2.0 m/s, L=0.67", 1298.0, r.outputs["m_e"], 0.02, unit="kg",
+                    note="Eq. (2.4) at the bilinear deflection; the thesis value uses the ABAQUS deflection"))
+    summary["optimum_limit_load"] = {"delta_mm": 1000 * r.x["delta"], "m_e": r.outputs["m_e"]}
+    return {"rows": rows, "summary": summary, "figures": [str(f) for f in figures],
+            "text": "Bilinear energy balance (Eqs. 2.1-2.17) solved as a root problem with the elastic/plastic "
+                    "branch chosen symbolically; charts by `od.sweep` over the sink rate."}

@@ -1,0 +1,758 @@
+"""Genetic algorithm followed by a gradient polish (MATLAB's ``ga`` with ``HybridFcn``).
+
+Real-coded GA on deap: bounded simulated binary crossover, polynomial mutation, tournament
+selection under Deb's feasibility rules, an elitist hall of fame. The whole population is
+evaluated in one call of the compiled problem's mapped CasADi Function, in the scaled space
+(every variable in [0, 1]). The polish runs SQP with exact derivatives on the same compiled
+problem from the best distinct feasible individuals.
+
+Deb's rules (Deb 2000) are applied as a lexicographic fitness ``(violation, objective)``, both
+minimised: a feasible individual (violation 0) beats any infeasible one, a lower total scaled
+violation wins among infeasible ones, the objective decides among feasible ones. No penalty
+weight to tune.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import random
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from deap import base, tools
+
+from ..compiled import FEAS_TOL, CompiledProblem, RawSolve, compile
+from ..errors import InputError
+from ..execution import get_executor, progress_bar
+from ..history import History
+from ..result import Result, jsonable, write_json
+from ..sampling import unit_sample
+from .local import result_from_raw
+from .multistart import cluster_optima, pick_best
+
+POLISH = ("sqp", "ipopt", "slsqp")
+
+
+# -- deap individuals ------------------------------------------------------------------------
+class DebFitness(base.Fitness):
+    """(total scaled violation, objective in minimisation sense); lexicographic = Deb's rules."""
+
+    weights = (-1.0, -1.0)
+
+
+class Individual(list):
+    """Genes in the scaled space [0, 1]^nx with a :class:`DebFitness`."""
+
+    def __init__(self, genes=()):
+        super().__init__(genes)
+        self.fitness = DebFitness()
+
+    def __deepcopy__(self, memo):
+        # toolbox.clone and the hall of fame deep-copy every individual: the generic deepcopy
+        # took half of a generation's time
+        new = Individual(self)
+        new.fitness.wvalues = self.fitness.wvalues
+        if hasattr(self, "max_violation"):
+            new.max_violation = self.max_violation
+        return new
+
+
+# -- result ----------------------------------------------------------------------------------
+_FORWARDED = ("x", "f", "objectives", "constraints", "outputs", "max_violation", "feasible", "success",
+              "status", "message", "nit", "nfev")
+
+
+@dataclass
+class GeneticResult:
+    """A GA run and its polish.
+
+    The fixed :class:`~optdesign.result.Result` fields (``x``, ``f``, ``constraints``, ...) are
+    those of the final answer ``best``: the best polished optimum, or the GA's best individual
+    when there was no polish (or every polish failed). ``history`` is the per-generation history
+    (kind ``"generation"``); ``wall_time`` covers the GA and the polish.
+
+    Attributes
+    ----------
+    best : Result
+        The final answer.
+    ga_best : Result
+        The GA's best individual (hall of fame head), before any polish.
+    polished : list of Result
+        One local solve per polished individual, best GA individual first.
+    optima : list of Optimum
+        The distinct optima the polished solves reached.
+    generations : int
+        Generations run (the initial population is generation 0).
+    seed : int
+    stop_reason : str
+        ``"generations"``, ``"stall"`` or ``"target"``.
+    """
+
+    best: Result
+    ga_best: Result
+    polished: list
+    history: History
+    generations: int
+    seed: int
+    population: int
+    evaluations: int
+    stop_reason: str
+    wall_time: float
+    ga_time: float
+    polish_method: str | None
+    optima: list = field(default_factory=list)
+    converged_to_best: int = 0
+    options: dict = field(default_factory=dict)
+    final_population: np.ndarray | None = None
+    problem: str = ""
+    resumed: int = 0
+
+    def __getattr__(self, name):
+        best = self.__dict__.get("best")
+        if name in _FORWARDED and best is not None:
+            return getattr(best, name)
+        raise AttributeError(name)
+
+    def to_dict(self) -> dict:
+        return jsonable({
+            "best": self.best.to_dict(), "ga_best": self.ga_best.to_dict(),
+            "polished": [r.to_dict() for r in self.polished], "optima": [o.to_dict() for o in self.optima],
+            "converged_to_best": self.converged_to_best, "polish": self.polish_method,
+            "generations": self.generations, "seed": self.seed, "population": self.population,
+            "evaluations": self.evaluations, "stop_reason": self.stop_reason, "wall_time": self.wall_time,
+            "ga_time": self.ga_time, "options": self.options, "problem": self.problem,
+            "final_generation": self.history.rows[-1] if len(self.history) else None, "resumed": self.resumed,
+        })
+
+    def to_json(self, path) -> Path:
+        data = self.to_dict()
+        data["history"] = self.history.to_dict()
+        return write_json(data, path)
+
+    def save(self, directory) -> list[Path]:
+        """Write ``ga_history.csv``, ``ga_history.png`` and the polish's ``sqp_history.csv``."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        paths = [self.history.to_csv(directory / "ga_history.csv")]
+        paths.append(plot_generations(self.history, directory / "ga_history.png",
+                                      title=f"GA {self.problem} (seed {self.seed})",
+                                      objective_label=self.best_name()))
+        if self.polished and len(self.best.history):
+            paths.append(self.best.history.to_csv(directory / f"{self.polish_method}_history.csv"))
+        return paths
+
+    def best_name(self) -> str:
+        return next(iter(self.best.objectives), "objective")
+
+    def summary_text(self) -> str:
+        name = self.best_name()
+        state = "feasible" if self.ga_best.feasible else "infeasible"
+        lines = [f"GA {self.problem}: population {self.population}, {self.generations} generations "
+                 f"(stop: {self.stop_reason}), seed {self.seed}, {self.evaluations} evaluations "
+                 f"in {self.ga_time:.2f} s",
+                 f"  GA best   {name} = {self.ga_best.f:.6g}  ({state}, "
+                 f"max violation {self.ga_best.max_violation:.3g})"]
+        if self.polished:
+            ok = sum(r.success for r in self.polished)
+            lines.append(f"  {self.polish_method} polish from {len(self.polished)} individual(s): {ok} converged, "
+                         f"{self.converged_to_best} to the best; {name} = {self.best.f:.6g} "
+                         f"({'feasible' if self.best.feasible else 'infeasible'})")
+        lines.append("  x: " + ", ".join(f"{k}={v:.6g}" for k, v in self.best.x.items()))
+        lines.append(f"  {self.best.message}")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (f"GeneticResult(f={self.best.f:.6g}, ga_best={self.ga_best.f:.6g}, generations={self.generations}, "
+                f"seed={self.seed}, polished={len(self.polished)})")
+
+
+# -- plotting --------------------------------------------------------------------------------
+def plot_generations(history: History, path=None, title=None, objective_label="objective"):
+    """Best and mean objective per generation; feasible fraction and diversity on a second axis."""
+    from ..plotting import new_figure, save_figure
+
+    fig, ax = new_figure()
+    gen = history.column("generation")
+
+    def col(name):
+        return [np.nan if v is None else v for v in history.column(name)]
+
+    ax.plot(gen, col("best"), "-", color="C0", label=f"best {objective_label}")
+    ax.plot(gen, col("mean"), "--", color="C0", alpha=0.6, label=f"mean {objective_label} (feasible)")
+    ax.set_xlabel("generation")
+    ax.set_ylabel(objective_label, color="C0")
+    ax.grid(True, alpha=0.3)
+    ax2 = ax.twinx()
+    ax2.plot(gen, col("feasible_fraction"), "-", color="C2", label="feasible fraction")
+    ax2.plot(gen, col("diversity"), ":", color="C3", label="diversity (mean gene std)")
+    ax2.set_ylim(0, 1.05)
+    ax2.set_ylabel("fraction / scaled spread")
+    lines = ax.get_lines() + ax2.get_lines()
+    ax.legend(lines, [ln.get_label() for ln in lines], loc="best", fontsize=8)
+    if title:
+        ax.set_title(title)
+    return save_figure(fig, path) if path is not None else fig
+
+
+# -- evaluation ------------------------------------------------------------------------------
+class _EvalChunk:
+    """Evaluate a block of scaled points in one mapped call (a picklable executor unit)."""
+
+    def __init__(self, cp: CompiledProblem, pvec, objective: int):
+        self.cp, self.pvec, self.objective = cp, np.asarray(pvec, float), objective
+
+    def __call__(self, Z):
+        cp = self.cp
+        Z = np.asarray(Z, float)
+        n = Z.shape[0]
+        # cp.evaluate_batch without its output conversions: a contiguous (nx, n) input and only
+        # f and g read back (half of the batch cost was numpy <-> DM conversion)
+        f, g, _, _ = cp.mapped(n)(np.ascontiguousarray(cp.to_user(Z).T), self.pvec)
+        f = np.asarray(f, float).reshape(-1, n)[self.objective]
+        g = np.asarray(g, float).reshape(-1, n).T
+        return f, g
+
+
+def _fitness(cp: CompiledProblem, f, g, sign):
+    """Deb keys: (total scaled violation or 0 when feasible, objective to minimise, max violation)."""
+    n = f.shape[0]
+    if g.shape[1]:
+        v = cp.violation(g) / cp.gscale
+        v = np.where(np.isnan(g), np.inf, v)
+        vmax, vsum = v.max(axis=1), v.sum(axis=1)
+    else:
+        vmax = vsum = np.zeros(n)
+    fmin = sign * f
+    bad = ~np.isfinite(fmin)
+    vsum = np.where(bad, np.inf, vsum)
+    vmax = np.where(bad, np.inf, vmax)
+    fmin = np.where(bad, np.inf, fmin)
+    feasible = vmax <= FEAS_TOL
+    key_v = np.where(feasible, 0.0, vsum)
+    return key_v, fmin, vmax, feasible
+
+
+# -- validation ------------------------------------------------------------------------------
+def _int_option(name, value, low, high=None, hint=""):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InputError(f"{name} must be an integer, got {value!r}{hint}")
+    value = int(value)
+    if value < low or (high is not None and value > high):
+        rng = f">= {low}" if high is None else f"in [{low}, {high}]"
+        raise InputError(f"{name} must be {rng}, got {value}{hint}")
+    return value
+
+
+def _float_option(name, value, low, high, low_open=False, hint=""):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number, got {value!r}{hint}") from None
+    if not math.isfinite(v) or v < low or v > high or (low_open and v == low):
+        lo = "(" if low_open else "["
+        raise InputError(f"{name} must be in {lo}{low:g}, {high:g}], got {value!r}{hint}")
+    return v
+
+
+def _polish_method(polish):
+    if polish is None or (isinstance(polish, str) and polish.lower() == "none"):
+        return None
+    if polish not in POLISH:
+        raise InputError(f"polish must be one of {', '.join(POLISH)} or None ('none'), got {polish!r}")
+    return polish
+
+
+# -- the driver ------------------------------------------------------------------------------
+class _PolishUnit:
+    """One local solve from a GA individual (picklable)."""
+
+    def __init__(self, cp, pvec, method, objective):
+        self.cp, self.pvec, self.method, self.objective = cp, pvec, method, objective
+
+    def __call__(self, x0):
+        raw = self.cp.solve_nlp(x0, self.pvec, method=self.method, objective=self.objective, history=True)
+        return result_from_raw(self.cp, raw, self.pvec, self.method, self.objective, x0=x0)
+
+
+def _distinct(Z, keys, count, tol):
+    """Indices of up to ``count`` best rows (by keys) at least ``tol`` apart (scaled inf-norm)."""
+    order = sorted(range(len(Z)), key=lambda i: keys[i])
+    chosen = []
+    for i in order:
+        if all(np.max(np.abs(Z[i] - Z[j])) > tol for j in chosen):
+            chosen.append(i)
+        if len(chosen) == count:
+            break
+    return chosen
+
+
+def genetic(problem, population: int = 100, generations: int = 100, seed: int = 0, polish: str | None = "sqp",
+            crossover_rate: float = 0.9, mutation_rate: float | None = None, eta_c: float = 15.0,
+            eta_m: float = 20.0, tournament: int = 2, stall_generations: int | None = None,
+            stall_tol: float = 1e-6, target: float | None = None, elite: int = 2, hall_of_fame: int = 20,
+            polish_starts: int = 3, distinct_tol: float = 1e-2, executor=None, store=None,
+            progress: bool | None = None, params: dict | None = None, objective=0,
+            workers: int | None = None, scheduler: str | None = None, resume: bool = False) -> GeneticResult:
+    """Real-coded genetic algorithm, optionally polished by a gradient method.
+
+    Parameters
+    ----------
+    problem : Problem or CompiledProblem
+        Every variable needs finite bounds (the GA searches the box).
+    population, generations : int
+        Population size (>= 4) and the largest number of generations after the initial one.
+    seed : int
+        Seeds the initial Latin hypercube (numpy) and deap's operators (Python's ``random``,
+        whose state is saved before the run and restored after it).
+    polish : {"sqp", "ipopt", "slsqp"} or None
+        Local method started from the best distinct feasible individuals (exact derivatives).
+    crossover_rate : float in [0, 1]
+        Probability that a pair of parents is recombined by bounded SBX.
+    mutation_rate : float in [0, 1], optional
+        Per-gene probability of polynomial mutation; default 1 / number of variables.
+    eta_c, eta_m : float > 0
+        Distribution indices of SBX and polynomial mutation (large = children near parents).
+    tournament : int >= 2
+        Tournament size of the selection (Deb's feasibility rules decide each tournament).
+    stall_generations : int, optional
+        Stop when the best individual has not improved by more than ``stall_tol`` (relative)
+        for this many generations.
+    target : float, optional
+        Stop as soon as a feasible individual reaches this objective value (declared sense).
+    elite : int
+        Best individuals of the hall of fame copied into every new generation.
+    hall_of_fame : int
+        Size of the hall of fame (the best individuals ever seen).
+    polish_starts : int
+        How many distinct feasible individuals to polish (at least ``distinct_tol`` apart in the
+        scaled space).
+    executor, workers, scheduler : optional
+        Where population blocks and polish solves run (see :mod:`optdesign.execution`); the
+        default evaluates the population in one mapped call in this process.
+    store : str or Path, optional
+        A study database (:mod:`optdesign.study`): every generation is stored with the loop
+        state after it (population, hall of fame, Python ``random`` state), every polish as a
+        ``start`` unit.
+    resume : bool
+        Continue the run stored in ``store`` from its last completed generation; the answer is
+        the same as that of an uninterrupted run.
+    progress : bool, optional
+        A progress bar over generations (default: when stderr is a terminal).
+    params : dict, optional
+        Parameter overrides.
+    objective : int or str
+        Which objective, for a problem that declares several.
+
+    Returns
+    -------
+    GeneticResult
+    """
+    t_start = time.perf_counter()
+    cp = compile(problem)
+    idx = cp._check_objective(objective)
+    if not (np.all(np.isfinite(cp.lower)) and np.all(np.isfinite(cp.upper))):
+        bad = [n for n, lo, hi in zip(cp.variable_names, cp.lower, cp.upper)
+               if not (math.isfinite(lo) and math.isfinite(hi))]
+        raise InputError(f"the GA needs finite bounds on every variable; {', '.join(bad)} unbounded: "
+                         "give them lower= and upper= in p.variable(...)")
+    population = _int_option("population", population, 4)
+    generations = _int_option("generations", generations, 0)
+    seed = _int_option("seed", seed, 0, hint=" (an explicit non-negative integer seed)")
+    method = _polish_method(polish)
+    crossover_rate = _float_option("crossover_rate", crossover_rate, 0.0, 1.0)
+    mutation_rate = 1.0 / cp.nx if mutation_rate is None else _float_option("mutation_rate", mutation_rate, 0.0, 1.0)
+    eta_c = _float_option("eta_c", eta_c, 0.0, 1e3, low_open=True, hint=" (typical 2-30)")
+    eta_m = _float_option("eta_m", eta_m, 0.0, 1e3, low_open=True, hint=" (typical 5-100)")
+    tournament = _int_option("tournament", tournament, 2, population)
+    if stall_generations is not None:
+        stall_generations = _int_option("stall_generations", stall_generations, 1)
+    stall_tol = _float_option("stall_tol", stall_tol, 0.0, 1.0)
+    if target is not None:
+        try:
+            target = float(target)
+        except (TypeError, ValueError):
+            raise InputError(f"target must be a number, got {target!r}") from None
+        if not math.isfinite(target):
+            raise InputError(f"target must be finite, got {target!r}")
+    elite = _int_option("elite", elite, 0, population - 1)
+    hall_of_fame = _int_option("hall_of_fame", hall_of_fame, max(1, elite))
+    polish_starts = _int_option("polish_starts", polish_starts, 1)
+    distinct_tol = _float_option("distinct_tol", distinct_tol, 0.0, 1.0)
+    if resume and store is None:
+        raise InputError("resume=True needs store= (the study file to continue)")
+    pvec = cp.param_vector(params)
+    sign = -1.0 if cp.senses[idx] == "max" else 1.0
+    options = {"crossover_rate": crossover_rate, "mutation_rate": mutation_rate, "eta_c": eta_c, "eta_m": eta_m,
+               "tournament": tournament, "stall_generations": stall_generations, "stall_tol": stall_tol,
+               "target": target, "elite": elite, "hall_of_fame": hall_of_fame, "polish_starts": polish_starts,
+               "distinct_tol": distinct_tol, "params": cp.params_dict(pvec), "objective": cp.objective_names[idx]}
+
+    own_executor = executor is None or isinstance(executor, str)
+    ex = get_executor(executor, workers=workers, scheduler=scheduler)
+    nworkers = max(1, int(getattr(ex, "workers", 1) or 1))
+    evaluator = _EvalChunk(cp, pvec, idx)
+
+    def evaluate(Z):
+        if nworkers == 1:
+            return evaluator(Z)
+        blocks = np.array_split(np.asarray(Z), nworkers)
+        parts: list = [None] * len(blocks)
+        for i, value in ex.map(evaluator, blocks):
+            parts[i] = value
+        return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+    study, state, rows, resumed, on_generation = None, None, None, 0, None
+    if store is not None:
+        from ..study import Study
+
+        unit_options = {"population": population, **{k: v for k, v in options.items() if k != "polish_starts"},
+                        "polish": method}
+        study = Study.open(store, problem=cp, driver="genetic", seed=seed, options=unit_options, resume=resume,
+                           executor=getattr(ex, "name", None), workers=nworkers, total=generations + 1)
+        stored = study.completed("generation")
+        if stored:
+            # generations are stored in order, each with the full loop state after it
+            last = max(stored)
+            rows = [stored[k]["row"] for k in range(last + 1)]
+            state, resumed = stored[last]["state"], last + 1
+        clock = {"t": time.perf_counter()}
+
+        def on_generation(gen, row, snap):
+            now = time.perf_counter()
+            study.record("generation", gen, {"row": row, "state": snap}, duration=now - clock["t"],
+                         inputs={"generation": gen})
+            clock["t"] = now
+
+    saved_state = random.getstate()
+    try:
+        random.seed(seed)
+        ga = _run_ga(cp, evaluate, sign, population, generations, seed, crossover_rate, mutation_rate, eta_c,
+                     eta_m, tournament, stall_generations, stall_tol, target, elite, hall_of_fame, progress,
+                     state=state, rows=rows, on_generation=on_generation)
+    except KeyboardInterrupt:
+        if study is not None:
+            from ..study import StudyInterrupted
+
+            n = study.count("generation")
+            study.interrupted("KeyboardInterrupt")
+            study.close()
+            if own_executor:
+                ex.close()
+            raise StudyInterrupted(str(store), n, generations + 1, "generation") from None
+        raise
+    except BaseException:
+        if study is not None:
+            study.close()
+        raise
+    finally:
+        random.setstate(saved_state)
+    ga_time = time.perf_counter() - t_start
+
+    hof_z, hof_keys = ga["hof_z"], ga["hof_keys"]
+    best_z = hof_z[0]
+    ga_raw = RawSolve(x=cp.to_user(best_z), z=best_z, f_scaled=float("nan"), solver_success=True,
+                      status=f"GA stopped: {ga['stop_reason']}", nit=ga["generations"], nfev=ga["evaluations"],
+                      wall_time=ga_time)
+    ga_best = result_from_raw(cp, ga_raw, pvec, "ga", idx)
+
+    polished: list[Result] = []
+    optima, converged = [], 0
+    best = ga_best
+    if method is not None:
+        # candidates: hall of fame and final population, feasible ones first (Deb order)
+        Z = np.vstack([hof_z, ga["pop_z"]])
+        keys = list(hof_keys) + list(ga["pop_keys"])
+        feas = [i for i, k in enumerate(keys) if k[0] == 0.0]
+        pool = feas if feas else list(range(len(keys)))
+        chosen = _distinct(Z[pool], [keys[i] for i in pool], polish_starts, distinct_tol)
+        starts = [cp.to_user(Z[pool[i]]) for i in chosen]
+        unit = _PolishUnit(cp, pvec, method, idx)
+        results: list = [None] * len(starts)
+        with progress_bar(len(starts), f"{method} polish {cp.name}", progress) as bar:
+            for i, res in ex.map(unit, starts, progress=bar):
+                results[i] = res
+        polished = [r for r in results if r is not None]
+        optima = cluster_optima(cp, polished, objective=idx)
+        candidate = pick_best(cp, polished, idx)
+        ci = polished.index(candidate)
+        converged = next((o.count for o in optima if ci in o.starts), 0)
+        if candidate.success:
+            best = candidate
+        else:
+            best = ga_best
+            best.message = (f"{ga_best.message}; no {method} polish converged to a feasible point "
+                            f"(best polish: {candidate.message})")
+    if own_executor:
+        ex.close()
+    result = GeneticResult(
+        best=best, ga_best=ga_best, polished=polished, history=ga["history"], generations=ga["generations"],
+        seed=seed, population=population, evaluations=ga["evaluations"], stop_reason=ga["stop_reason"],
+        wall_time=time.perf_counter() - t_start, ga_time=ga_time, polish_method=method, optima=optima,
+        converged_to_best=converged, options=options, final_population=cp.to_user(ga["pop_z"]), problem=cp.name,
+        resumed=resumed)
+    if study is not None:
+        for i, r in enumerate(polished):
+            study.record("start", i, r.to_dict(), status="ok" if r.success else "failed", duration=r.wall_time,
+                         inputs=r.x0)
+        study.finish(result.to_dict())
+        study.close()
+    return result
+
+
+def _individual(genes, values, violation) -> Individual:
+    ind = Individual(genes)
+    ind.fitness.values = tuple(values)
+    ind.max_violation = violation
+    return ind
+
+
+def _snapshot(pop, hof, gen, evaluations, best_key, since) -> dict:
+    """Everything the loop needs to continue after generation ``gen`` (JSON-ready)."""
+    version, internal, gauss = random.getstate()
+    return {"generation": gen, "evaluations": evaluations, "best_key": list(best_key), "since": since,
+            "pop": [list(i) for i in pop], "pop_fit": [list(i.fitness.values) for i in pop],
+            "pop_viol": [i.max_violation for i in pop], "hof": [list(i) for i in hof],
+            "hof_fit": [list(i.fitness.values) for i in hof], "hof_viol": [i.max_violation for i in hof],
+            "random": [version, list(internal), gauss]}
+
+
+def _run_ga(cp, evaluate, sign, npop, generations, seed, cxpb, indpb, eta_c, eta_m, tournsize, stall, stall_tol,
+            target, elite, hof_size, progress, state=None, rows=None, on_generation=None) -> dict:
+    """The generation loop (Python's ``random`` already seeded by the caller).
+
+    ``state`` (a :func:`_snapshot`) and ``rows`` continue a stored run exactly where it stopped;
+    ``on_generation(gen, row, snapshot)`` is called after every completed generation.
+    """
+    nx = cp.nx
+    toolbox = base.Toolbox()
+    toolbox.register("mate", tools.cxSimulatedBinaryBounded, eta=eta_c, low=0.0, up=1.0)
+    toolbox.register("mutate", tools.mutPolynomialBounded, eta=eta_m, low=0.0, up=1.0, indpb=indpb)
+    toolbox.register("select", tools.selTournament, tournsize=tournsize)
+    hof = tools.HallOfFame(hof_size, similar=lambda a, b: a == b)
+    rows = list(rows or [])
+    evaluations = 0
+
+    def assign(pop):
+        """Evaluate the individuals without a fitness in one mapped call of fixed size npop."""
+        nonlocal evaluations
+        new = [ind for ind in pop if not ind.fitness.valid]
+        if not new:
+            return
+        Z = np.zeros((npop, nx))  # padded: one mapped Function serves every generation
+        Z[:len(new)] = np.array(new, float)
+        f, g = evaluate(Z)
+        key_v, fmin, vmax, _ = _fitness(cp, np.asarray(f, float)[:len(new)], np.asarray(g, float)[:len(new)], sign)
+        for ind, kv, kf, vm in zip(new, key_v, fmin, vmax):
+            ind.fitness.values = (float(kv), float(kf))
+            ind.max_violation = float(vm)
+        evaluations += len(new)
+
+    def record(gen, pop):
+        head = hof[0]
+        vals = np.array([ind.fitness.values for ind in pop], float)
+        feasible = vals[:, 0] == 0.0
+        best = sign * head.fitness.values[1] if head.fitness.values[0] == 0.0 else float("nan")
+        mean = float(sign * np.mean(vals[feasible, 1])) if feasible.any() else float("nan")
+        Z = np.array(pop, float)
+        row = {"generation": gen, "best": best, "mean": mean,
+               "feasible_fraction": float(feasible.mean()), "diversity": float(Z.std(axis=0).mean()),
+               "best_violation": float(getattr(head, "max_violation", float("nan"))),
+               "evaluations": evaluations,
+               **{f"x.{n}": float(v) for n, v in zip(cp.variable_names, cp.to_user(np.array(head, float)))}}
+        rows.append(row)
+        return row
+
+    def done(gen, pop, row):
+        if on_generation is not None:
+            on_generation(gen, row, _snapshot(pop, hof, gen, evaluations, best_key, since))
+
+    if state is None:
+        # generation 0: a seeded Latin hypercube covers the box better than uniform draws
+        pop = [Individual(z) for z in unit_sample(npop, nx, "lhs", seed)]
+        assign(pop)
+        hof.update(pop)
+        gen, since, best_key = 0, 0, hof[0].fitness.wvalues
+        done(0, pop, record(0, pop))
+    else:
+        pop = [_individual(*t) for t in zip(state["pop"], state["pop_fit"], state["pop_viol"])]
+        hof.items = [_individual(*t) for t in zip(state["hof"], state["hof_fit"], state["hof_viol"])]
+        hof.keys = [ind.fitness for ind in reversed(hof.items)]
+        gen, since, evaluations = int(state["generation"]), int(state["since"]), int(state["evaluations"])
+        best_key = tuple(state["best_key"])
+        version, internal, gauss = state["random"]
+        random.setstate((int(version), tuple(int(v) for v in internal), gauss))
+    stop_reason = "generations"
+    reached = _reached(hof[0], sign, target)
+    if reached:
+        stop_reason = "target"
+    elif stall is not None and since >= stall:
+        stop_reason, reached = "stall", True
+    with progress_bar(generations, f"GA {cp.name}", progress) as bar:
+        bar.update(gen)
+        while gen < generations and not reached:
+            gen += 1
+            offspring = [toolbox.clone(ind) for ind in toolbox.select(pop, len(pop))]
+            for c1, c2 in zip(offspring[::2], offspring[1::2]):
+                if random.random() < cxpb:
+                    toolbox.mate(c1, c2)
+                    del c1.fitness.values, c2.fitness.values
+            for mutant in offspring:
+                before = list(mutant)
+                toolbox.mutate(mutant)
+                if mutant.fitness.valid and list(mutant) != before:
+                    del mutant.fitness.values
+            assign(offspring)  # one mapped call for the whole generation
+            if elite:  # the best ever seen replace the worst children
+                offspring.sort(key=lambda ind: ind.fitness.wvalues, reverse=True)
+                offspring[-elite:] = [toolbox.clone(ind) for ind in hof[:elite]]
+            pop = offspring
+            hof.update(pop)
+            row = record(gen, pop)
+            bar.update(1)
+            if _reached(hof[0], sign, target):
+                stop_reason, reached = "target", True
+            elif stall is not None:
+                if _improved(hof[0].fitness.wvalues, best_key, stall_tol):
+                    best_key, since = hof[0].fitness.wvalues, 0
+                else:
+                    since += 1
+                    if since >= stall:
+                        stop_reason, reached = "stall", True
+            done(gen, pop, row)
+    keys_pop = [tuple(ind.fitness.values) for ind in pop]
+    return {"history": History(rows, kind="generation"), "generations": gen, "evaluations": evaluations,
+            "stop_reason": stop_reason, "hof_z": np.array([list(h) for h in hof], float),
+            "hof_keys": [tuple(h.fitness.values) for h in hof], "pop_z": np.array(pop, float), "pop_keys": keys_pop}
+
+
+def _reached(head, sign, target) -> bool:
+    if target is None or head.fitness.values[0] != 0.0:
+        return False
+    return sign * head.fitness.values[1] >= target if sign < 0 else head.fitness.values[1] <= target
+
+
+def _improved(new, old, tol) -> bool:
+    """Whether the hall-of-fame head improved (weighted values: larger is better)."""
+    if new[0] != old[0]:
+        return new[0] > old[0] + tol * max(1.0, abs(old[0]))
+    return new[1] > old[1] + tol * max(1.0, abs(old[1]))
+
+
+# -- several seeds, each polished (Table 4.5) ------------------------------------------------
+@dataclass
+class GeneticStudy:
+    """Several GA runs (one per seed), each polished from its best individual.
+
+    ``optima`` clusters the polished answers; ``converged_to_best`` counts the seeds whose
+    polish reached the best optimum (Table 4.5 shows five GA runs polished to one optimum).
+    """
+
+    runs: list
+    seeds: list
+    optima: list
+    best: Result
+    converged_to_best: int
+    wall_time: float
+    problem: str = ""
+
+    def __getattr__(self, name):
+        best = self.__dict__.get("best")
+        if name in _FORWARDED + ("history",) and best is not None:
+            return getattr(best, name)
+        raise AttributeError(name)
+
+    def table(self) -> list[dict]:
+        """One row per seed: GA optimum, polished optimum and both objective values."""
+        rows = []
+        for s, r in zip(self.seeds, self.runs):
+            row = {"seed": s, "ga_f": r.ga_best.f, "ga_feasible": r.ga_best.feasible, "polished_f": r.best.f,
+                   "polished_success": r.best.success, "generations": r.generations}
+            row.update({f"ga.{k}": v for k, v in r.ga_best.x.items()})
+            row.update({f"x.{k}": v for k, v in r.best.x.items()})
+            rows.append(row)
+        return rows
+
+    def to_dict(self) -> dict:
+        return jsonable({"best": self.best.to_dict(), "seeds": self.seeds, "runs": [r.to_dict() for r in self.runs],
+                         "optima": [o.to_dict() for o in self.optima], "converged_to_best": self.converged_to_best,
+                         "table": self.table(), "wall_time": self.wall_time, "problem": self.problem})
+
+    def save(self, directory) -> list[Path]:
+        """Write ``ga_study.csv`` and one ``ga_history_seed<S>.csv`` per run."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        rows = self.table()
+        path = directory / "ga_study.csv"
+        with path.open("w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+        paths = [path]
+        for s, r in zip(self.seeds, self.runs):
+            paths.append(r.history.to_csv(directory / f"ga_history_seed{s}.csv"))
+        return paths
+
+    def summary_text(self) -> str:
+        lines = [f"GA study {self.problem}: {len(self.seeds)} seeds, each polished; "
+                 f"{self.converged_to_best}/{len(self.seeds)} reached the best optimum "
+                 f"({len(self.optima)} distinct), {self.wall_time:.1f} s"]
+        for s, r in zip(self.seeds, self.runs):
+            lines.append(f"  seed {s}: GA {r.ga_best.f:.6g} -> polished {r.best.f:.6g}"
+                         f"{'' if r.best.success else ' (polish failed)'}")
+        lines.append("  best x: " + ", ".join(f"{k}={v:.6g}" for k, v in self.best.x.items()))
+        return "\n".join(lines)
+
+
+class _StudyUnit:
+    def __init__(self, cp, kwargs):
+        self.cp, self.kwargs = cp, kwargs
+
+    def __call__(self, seed):
+        return genetic(self.cp, seed=seed, **self.kwargs)
+
+
+def genetic_study(problem, seeds=(0, 1, 2, 3, 4), population: int = 100, generations: int = 100,
+                  polish: str = "sqp", executor=None, workers: int | None = None, progress: bool | None = None,
+                  tol_x: float = 1e-3, tol_f: float = 1e-4, **options) -> GeneticStudy:
+    """Run the GA once per seed and polish each run's best individual (thesis Table 4.5).
+
+    ``options`` go to :func:`genetic` (rates, indices, ``params``, ...). Seeds run through
+    ``executor`` (one GA per unit); the answer does not depend on it. Two polished answers are
+    the same optimum when their scaled x differ by at most ``tol_x`` and f by ``tol_f`` relative.
+    """
+    try:
+        seeds = [int(s) for s in seeds]
+    except (TypeError, ValueError):
+        raise InputError(f"seeds must be a list of integers, got {seeds!r}") from None
+    if not seeds:
+        raise InputError("seeds is empty; give at least one seed, e.g. seeds=[0, 1, 2]")
+    if len(set(seeds)) != len(seeds):
+        raise InputError(f"seeds {seeds} repeat a seed; repeated seeds repeat the same run")
+    if _polish_method(polish) is None:
+        raise InputError("genetic_study polishes every run: give polish='sqp', 'ipopt' or 'slsqp'")
+    for bad in ("seed", "store"):
+        if bad in options:
+            raise InputError(f"genetic_study does not take {bad}=; seeds are given by seeds=[...]")
+    options.setdefault("polish_starts", 1)
+    t0 = time.perf_counter()
+    cp = compile(problem)
+    kwargs = dict(population=population, generations=generations, polish=polish, progress=False, **options)
+    genetic(cp, seed=seeds[0], **{**kwargs, "generations": 0, "polish": None})  # validate options once, fast
+    own = executor is None or isinstance(executor, str)
+    ex = get_executor(executor, workers=workers)
+    runs: list = [None] * len(seeds)
+    with progress_bar(len(seeds), f"GA study {cp.name}", progress) as bar:
+        for i, res in ex.map(_StudyUnit(cp, kwargs), seeds, progress=bar):
+            runs[i] = res
+    if own:
+        ex.close()
+    idx = cp._check_objective(options.get("objective", 0))
+    finals = [r.best for r in runs]
+    optima = cluster_optima(cp, finals, tol_x, tol_f, idx)
+    best = pick_best(cp, finals, idx)
+    bi = finals.index(best)
+    converged = next((o.count for o in optima if bi in o.starts), 0)
+    return GeneticStudy(runs=runs, seeds=seeds, optima=optima, best=best, converged_to_best=converged,
+                        wall_time=time.perf_counter() - t0, problem=cp.name)

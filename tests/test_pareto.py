@@ -1,0 +1,262 @@
+"""Pareto fronts: NSGA-II, epsilon-constraint SQP, hybrid; hypervolume, knee and exports."""
+import csv
+import itertools
+import json
+import random
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+import optdesign as od
+from optdesign.drivers.pareto import hypervolume_min, nondominated_mask
+
+# -- Binh and Korn (1997), the standard constrained bi-objective test problem -----------------
+REF = (140.0, 50.0)
+
+
+def bnh():
+    p = od.Problem("bnh", description="Binh-Korn")
+    x = p.variable("x", 0.0, 5.0)
+    y = p.variable("y", 0.0, 3.0)
+    p.minimize(4 * x**2 + 4 * y**2, name="f1")
+    p.minimize((x - 5) ** 2 + (y - 5) ** 2, name="f2")
+    p.subject_to((x - 5) ** 2 + y**2 <= 25, name="c1")
+    p.subject_to((x - 8) ** 2 + (y + 3) ** 2 >= 7.7, name="c2")
+    p.output("r2", x**2 + y**2)
+    return p
+
+
+def bnh_true_hypervolume(ref=REF):
+    """The Pareto set is x = y in [0, 3], then y = 3, x in [3, 5] (f1 up to 136, f2 down to 4).
+
+    HV = integral over f1 of (ref2 - f2(f1)); each branch integrated in its own parameter.
+    """
+    seg1 = quad(lambda t: (ref[1] - 2 * (t - 5) ** 2) * 16 * t, 0.0, 3.0)[0]        # f1 = 8 t^2
+    seg2 = quad(lambda x: (ref[1] - (x - 5) ** 2 - 4) * 8 * x, 3.0, 5.0)[0]         # f1 = 4 x^2 + 36
+    return seg1 + seg2 + (ref[0] - 136.0) * (ref[1] - 4.0)
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return bnh()
+
+
+@pytest.fixture(scope="module")
+def fronts(problem):
+    return {
+        "epsilon": od.pareto(problem, method="epsilon", points=100),
+        "nsga2": od.pareto(problem, method="nsga2", points=100, generations=80, seed=0),
+        "hybrid": od.pareto(problem, method="hybrid", points=100, generations=40, seed=0),
+    }
+
+
+def test_true_front_hypervolume_by_dense_sampling():
+    # the analytic value against a dense exact sampling of the true front
+    t = np.linspace(0, 3, 4001)
+    s = np.linspace(3, 5, 4001)
+    F = np.vstack([np.c_[8 * t**2, 2 * (t - 5) ** 2], np.c_[4 * s**2 + 36, (s - 5) ** 2 + 4]])
+    assert hypervolume_min(F, REF) == pytest.approx(bnh_true_hypervolume(), rel=1e-3)
+
+
+@pytest.mark.parametrize("method", ["epsilon", "nsga2", "hybrid"])
+def test_hypervolume_within_one_percent_of_true_front(fronts, method):
+    front = fronts[method]
+    hv = front.hypervolume(REF)
+    true = bnh_true_hypervolume()
+    assert hv <= true * (1 + 1e-9)          # no point beyond the true front
+    assert hv >= 0.99 * true, f"{method}: {hv} vs {true}"
+    assert len(front) >= 80
+    assert all(r.feasible for r in front.results)
+
+
+def test_epsilon_points_lie_on_the_true_front(fronts):
+    front = fronts["epsilon"]
+    x, y = front.X[:, 0], front.X[:, 1]
+    on_diagonal = np.abs(x - y) < 1e-5
+    on_edge = (np.abs(y - 3.0) < 1e-6) & (x >= 3 - 1e-6)
+    assert np.all(on_diagonal | on_edge)
+    # anchors: f1 = 0 at the origin, f2 = 4 at (5, 3)
+    assert front.F[:, 0].min() == pytest.approx(0.0, abs=1e-6)
+    assert front.F[:, 1].min() == pytest.approx(4.0, abs=1e-6)
+    assert front.method == "epsilon" and front.history.rows[0]["stage"] == "anchor"
+
+
+def test_hybrid_refines_its_nsga2_front(problem, fronts):
+    ga = od.pareto(problem, method="nsga2", points=100, generations=40, seed=0)
+    hyb = fronts["hybrid"]
+    assert hyb.hypervolume(REF) >= ga.hypervolume(REF)
+    assert any(r["stage"] == "refine" and r["success"] for r in hyb.history.rows)
+
+
+def test_nsga2_seeded_and_restores_random_state(problem):
+    random.seed(123)
+    state = random.getstate()
+    a = od.pareto(problem, method="nsga2", points=24, generations=10, seed=3)
+    assert random.getstate() == state
+    b = od.pareto(problem, method="nsga2", points=24, generations=10, seed=3)
+    c = od.pareto(problem, method="nsga2", points=24, generations=10, seed=4)
+    np.testing.assert_array_equal(a.F, b.F)
+    assert a.F.shape != c.F.shape or not np.array_equal(a.F, c.F)
+    assert len(a.history) == 11 and a.history.rows[-1]["generation"] == 10
+
+
+def test_nsga2_keeps_deb_feasibility(problem):
+    # an infeasible band cuts the front: every returned point must satisfy it
+    p = bnh()
+    p.subject_to(p.objectives[0].expr >= 30.0, name="f1_floor")
+    front = od.pareto(p, method="nsga2", points=40, generations=30, seed=1)
+    assert len(front) > 5
+    assert np.all(front.F[:, 0] >= 30.0 - 1e-6)
+
+
+# -- hypervolume, non-domination and knee on hand examples ------------------------------------
+def test_hypervolume_2d_hand_example():
+    F = np.array([[1.0, 3.0], [2.0, 2.0], [3.0, 1.0], [2.5, 2.5]])   # the last one is dominated
+    # union of boxes to (4, 4): 3*1 + 2*1 + 1*1 ... by columns: [1,2]x3 + [2,3]x2 + [3,4]x3 -> 3+2+3
+    assert hypervolume_min(F, (4.0, 4.0)) == pytest.approx(3.0 + 2.0 + 3.0 - 2.0)
+
+
+def _inclusion_exclusion(P, ref):
+    """Volume of the union of boxes [p, ref] by inclusion-exclusion (independent of the code)."""
+    total = 0.0
+    for r in range(1, len(P) + 1):
+        for sub in itertools.combinations(range(len(P)), r):
+            corner = np.max(P[list(sub)], axis=0)
+            total += (-1) ** (r + 1) * np.prod(np.maximum(np.asarray(ref) - corner, 0.0))
+    return total
+
+
+def test_hypervolume_3d_hand_example():
+    P = np.array([[1.0, 2.0, 3.0], [2.0, 1.0, 3.0], [3.0, 3.0, 1.0]])
+    # by hand: the two first boxes give 3*2*1 + 2*3*1 - 2*2*1 = 8; the third 1*1*3 = 3, overlap
+    # with the union of the others [3,4]x[3,4]x[3,4] = 1 -> 8 + 3 - 1 = 10
+    assert hypervolume_min(P, (4.0, 4.0, 4.0)) == pytest.approx(10.0)
+
+
+@pytest.mark.parametrize("k", [3, 4])
+def test_hypervolume_matches_inclusion_exclusion(k):
+    rng = np.random.default_rng(k)
+    for _ in range(5):
+        P = rng.random((7, k))
+        ref = np.ones(k) * 1.1
+        assert hypervolume_min(P, ref) == pytest.approx(_inclusion_exclusion(P, ref), rel=1e-12)
+
+
+def test_hypervolume_of_max_objectives_by_sign(problem):
+    p = od.Problem("maxmin")
+    x = p.variable("x", 0.0, 1.0)
+    p.maximize(x, name="gain")
+    p.minimize(x**2, name="cost")
+    front = od.pareto(p, method="epsilon", points=200)
+    # front: cost = gain^2 for gain in [0, 1]; reference (gain >= 0, cost <= 1): the area 2/3 above
+    # the curve, less the staircase gaps of 200 points (about 0.4 %)
+    assert front.hypervolume((0.0, 1.0)) == pytest.approx(2.0 / 3.0, rel=5e-3)
+    assert front.hypervolume((0.0, 1.0)) < 2.0 / 3.0
+    assert front.F[:, 0].max() == pytest.approx(1.0, abs=1e-6)   # reported as a maximum
+    with pytest.raises(od.InputError, match="3 values"):
+        front.hypervolume((0.0, 1.0, 2.0))
+    # by hand: boxes [0, 3]x[1, 2], [0, 2]x[0.5, 2], [0, 1]x[0.2, 2] -> 1*1 + 1*1.5 + 1*1.8
+    hand = od.ParetoFront(F=np.array([[3.0, 1.0], [2.0, 0.5], [1.0, 0.2]]), X=np.zeros((3, 1)), results=[],
+                          method="epsilon", history=od.History(), objective_names=["gain", "cost"],
+                          senses=["max", "min"], variable_names=["x"])
+    assert hand.hypervolume((0.0, 2.0)) == pytest.approx(4.3)
+
+
+def test_nondominated_and_knee():
+    F = np.array([[0.0, 1.0], [0.1, 0.3], [0.5, 0.5], [1.0, 0.0], [0.3, 0.6]])
+    assert nondominated_mask(F).tolist() == [True, True, False, True, False]
+    front = od.ParetoFront(F=F[[0, 1, 3]], X=np.zeros((3, 1)), results=[], method="epsilon",
+                           history=od.History(), objective_names=["a", "b"], senses=["min", "min"],
+                           variable_names=["x"])
+    assert front.nondominated().tolist() == [0, 1, 2]
+    assert front.knee() == 1          # the bend at (0.1, 0.3)
+
+
+# -- exports ---------------------------------------------------------------------------------
+def test_csv_json_save_and_summary(fronts, tmp_path):
+    front = fronts["epsilon"]
+    path = front.to_csv(tmp_path / "f.csv")
+    with path.open() as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == ["f1", "f2", "x", "y", "r2"]            # objectives, variables, outputs
+    assert len(rows) == len(front) + 1
+    np.testing.assert_allclose(np.array(rows[1:], float)[:, :2], front.F)
+    d = json.loads(json.dumps(front.to_dict()))
+    assert d["points"] == len(front) and d["method"] == "epsilon" and "knee" in d
+    paths = front.save(tmp_path / "out")
+    names = {p.name for p in paths}
+    assert {"front.csv", "front.png", "pareto_history.csv"} <= names
+    front.to_json(tmp_path / "front.json")
+    assert len(json.loads((tmp_path / "front.json").read_text())["results"]) == len(front)
+    assert "hypervolume" in front.summary_text()
+
+
+def test_three_objective_epsilon_front():
+    p = od.Problem("dtlz2ish")
+    a = p.variable("a", 0.0, 1.0)
+    b = p.variable("b", 0.0, 1.0)
+    p.minimize(a**2 + b**2, name="f1")
+    p.minimize((a - 1) ** 2 + b**2, name="f2")
+    p.minimize(a**2 + (b - 1) ** 2, name="f3")
+    front = od.pareto(p, method="epsilon", points=25)
+    assert len(front) >= 10 and front.F.shape[1] == 3
+    assert np.all(nondominated_mask(front.Fmin))
+    assert front.hypervolume() > 0
+    fig = front.plot()
+    assert fig is not None
+
+
+def test_bad_input(problem):
+    with pytest.raises(od.InputError, match="unknown Pareto method"):
+        od.pareto(problem, method="moead")
+    one = od.Problem("one")
+    x = one.variable("x", 0, 1)
+    one.minimize(x)
+    with pytest.raises(od.InputError, match="two or more"):
+        od.pareto(one)
+    with pytest.raises(od.InputError, match="generations"):
+        od.pareto(problem, method="epsilon", generations=5)
+    with pytest.raises(od.InputError, match="points"):
+        od.pareto(problem, points=1)
+    with pytest.raises(od.InputError, match="executor"):
+        od.pareto(problem, method="epsilon", executor="process")
+
+
+def test_store_records_front(problem, tmp_path):
+    from optdesign.study import Study
+
+    store = tmp_path / "pareto.sqlite"
+    front = od.pareto(problem, method="epsilon", points=12, store=store)
+    s = Study.open(store, problem=problem, driver="pareto", seed=0, options=front.options, resume=True)
+    try:
+        assert s.count("pareto") == len(front) and s.count("solve") == 10
+    finally:
+        s.close()
+    again = od.pareto(problem, method="epsilon", points=12, store=store, resume=True)
+    np.testing.assert_allclose(again.F, front.F)
+
+
+# -- the thesis fronts -----------------------------------------------------------------------
+def test_crosstube_front_passes_through_table_3_2_optimum():
+    from problems.pareto_fronts import _interp, build_crosstube_front
+
+    front = od.pareto(build_crosstube_front(), method="epsilon", points=40)
+    # Table 3.2: SEA 943.1 J/kg at delta_max = 350 mm (Eq. 3.14-3.17 give 943.05)
+    assert _interp(front, 0.350, 1, 0) == pytest.approx(943.1, rel=1e-3)
+
+
+def test_passive_ea_front_contains_designs_d_and_f():
+    from problems.pareto_fronts import K_BASELINE, K_OPTIMUM, _interp, build_passive_ea_front
+
+    for k, a_min, a_full in ((K_BASELINE, 4.9, 5.4), (K_OPTIMUM, 4.3, 6.0)):   # Section 5.7.1, g
+        front = od.pareto(build_passive_ea_front(k=k), method="epsilon", points=40)
+        assert front.F[:, 0].min() == pytest.approx(a_min, rel=0.02)
+        assert _interp(front, 0.200, 1, 0) == pytest.approx(a_full, rel=0.02)
+
+
+def test_epsilon_grid_is_a_snake_over_the_right_axes():
+    from optdesign.drivers.pareto import _grid
+
+    g = np.array(_grid([0.0, 10.0], [1.0, 20.0], [3, 2]))
+    assert g.tolist() == [[0, 10], [0, 20], [0.5, 20], [0.5, 10], [1, 10], [1, 20]]

@@ -63,19 +63,42 @@ def root_sensitivities(cp, x, pvec) -> dict[str, dict[str, float]]:
     return _as_dict(cp, root_sensitivity_matrix(cp, x, pvec))
 
 
+class _JacobianBuffer:
+    """``(x, p) -> (dr/dx, dr/dp)`` mapped over n points and called through ``Function.buffer()``
+    on NumPy arrays (kept alive with this object)."""
+
+    def __init__(self, cp, n: int):
+        x, p, r = cp.x_symbol, cp.p_symbol, cp.expressions["r"]
+        self.f = ca.Function("root_jac_dense", [x, p], [ca.densify(ca.jacobian(r, x)), ca.densify(ca.jacobian(r, p))]).map(n)
+        self.X = np.zeros((n, cp.nx))
+        self.P = np.zeros((n, cp.np_))
+        self.jx = np.zeros((n, cp.nx, cp.nx))   # column-major blocks: [k, j, i] = dr_i/dx_j
+        self.jp = np.zeros((n, cp.np_, cp.nx))  # [k, j, i] = dr_i/dp_j
+        self.buf, self.go = self.f.buffer()
+        for i, a in enumerate((self.X, self.P)):
+            self.buf.set_arg(i, memoryview(a))
+        for i, a in enumerate((self.jx, self.jp)):
+            self.buf.set_res(i, memoryview(a))
+
+    def __call__(self, X, P):
+        self.X[:] = X
+        self.P[:] = P
+        self.go()
+        return self.jx.transpose(0, 2, 1).copy(), self.jp.transpose(0, 2, 1).copy()
+
+
 def root_sensitivities_batch(cp, X, P) -> np.ndarray:
     """``dx*/dp`` for N roots at once: X (N, nx), P (N, np) -> (N, nx, np); one mapped call."""
     X, P = np.atleast_2d(X), np.atleast_2d(P)
     n = X.shape[0]
-    c = _cache(cp)
-    key = ("root_jac_map", n)
-    if key not in c:
-        c[key] = root_jacobians(cp).map(n)
-    jx, jp = c[key](X.T, P.T)
-    # mapped outputs are horizontally stacked (nx, nx*N) and (nx, np*N)
-    jx = np.asarray(jx, float).reshape(cp.nx, n, cp.nx).transpose(1, 0, 2)
-    jp = np.asarray(jp, float).reshape(cp.nx, n, cp.np_).transpose(1, 0, 2)
     out = np.full((n, cp.nx, cp.np_), np.nan)
+    if cp.np_ == 0 or n == 0:
+        return out
+    c = _cache(cp)
+    key = ("root_jac_buffer", n)
+    if key not in c:
+        c[key] = _JacobianBuffer(cp, n)
+    jx, jp = c[key](X, P)
     good = np.all(np.isfinite(jx), axis=(1, 2)) & np.all(np.isfinite(jp), axis=(1, 2))
     if good.any():
         det_ok = np.abs(np.linalg.det(jx[good])) > 1e-300

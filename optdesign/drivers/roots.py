@@ -240,12 +240,14 @@ def solve_root(problem, guess=None, params: dict | None = None, tol: float = RES
     used_fallback = False
     newton_note = ""
     if not ok:
+        status_txt = status or "no status"
         if ev is None:
-            newton_note = f"newton failed ({status})"
+            newton_note = f"newton failed: {status_txt}, residuals not finite"
         elif not in_bounds(cp, x)[0]:
-            newton_note = "newton converged outside the bounds" if norm <= tol else f"newton failed ({status})"
+            newton_note = ("newton converged outside the bounds" if norm <= tol
+                           else f"newton stopped outside the bounds at |r| = {norm:.3g} ({status_txt})")
         else:
-            newton_note = f"newton failed ({status}, |r| = {norm:.3g})"
+            newton_note = f"newton stopped at |r| = {norm:.3g} ({status_txt})"
     if not ok and fallback:
         # the least-squares solve starts from the guess, or from Newton's answer pulled into the bounds
         start = x if (ev is not None and np.all(np.isfinite(x))) else x0

@@ -1,0 +1,587 @@
+"""Parameter sweeps over a product grid, for root and optimisation problems.
+
+* Root problems: all grid points are solved together, by a batched Newton iteration (one mapped
+  residual+Jacobian call per iteration) or by **one call** of the mapped CasADi ``newton``
+  rootfinder (``engine="rootfinder"``); the points that fail are retried one by one (guess from a
+  solved neighbour, least-squares fallback).
+* Optimisation problems: the compiled solver is reused and each point starts from its solved
+  neighbour in the grid (continuation).
+
+Both add sensitivity columns ``d<x>/d<p>`` by implicit differentiation (of the root, or of the
+KKT system with the active set).
+"""
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import casadi as ca
+
+from ..compiled import compile
+from ..errors import InputError
+from ..execution import progress_bar
+from ..result import jsonable, write_json
+from ..sensitivity import kkt_sensitivity_matrix, root_sensitivities_batch
+from .local import result_from_raw
+from .roots import RESIDUAL_TOL, _cache, _check_root_problem, guess_vector, in_bounds, mapped_rootfinder, solve_root
+
+ENGINES = ("batch", "rootfinder")
+
+TABLE_IN_JSON_MAX = 2000  # points; larger tables live in sweep.csv only
+
+
+def _grid_arrays(cp, grid) -> dict[str, np.ndarray]:
+    if not isinstance(grid, dict) or not grid:
+        raise InputError("grid must be a non-empty dict of parameter name -> list of values, "
+                         "e.g. {'v0': [3, 3.5, 4], 'L': np.linspace(0.5, 1, 11)}")
+    out = {}
+    for name, values in grid.items():
+        if name not in cp.parameter_names:
+            raise InputError(f"grid key {name!r} is not a parameter of {cp.name!r}; parameters: "
+                             f"{', '.join(cp.parameter_names) or 'none'}")
+        try:
+            arr = np.atleast_1d(np.asarray(values, float)).ravel()
+        except (TypeError, ValueError):
+            raise InputError(f"grid values of {name!r} must be numbers, got {values!r}") from None
+        if arr.size == 0 or not np.all(np.isfinite(arr)):
+            raise InputError(f"grid values of {name!r} must be a non-empty list of finite numbers, got {values!r}")
+        out[name] = arr
+    return out
+
+
+@dataclass
+class SweepResult:
+    """A sweep table: one row per grid point (first grid key varies slowest).
+
+    Columns: the parameters, the unknowns, the outputs (and objectives/constraints of an
+    optimisation), the sensitivities ``d<x>/d<p>``, ``success`` and, for root problems,
+    ``residual_norm``.
+    """
+
+    problem: str
+    kind: str
+    grid: dict
+    params: dict
+    columns: dict
+    parameter_columns: list
+    variable_columns: list
+    output_columns: list
+    sensitivity_columns: list
+    wall_time: float = 0.0
+    retried: int = 0
+    messages: list = field(default_factory=list)
+    timings: dict = field(default_factory=dict)
+
+    @property
+    def points(self) -> int:
+        return int(len(self.columns["success"]))
+
+    @property
+    def point_success(self) -> np.ndarray:
+        """Per-point success flags (the ``success`` column)."""
+        return np.asarray(self.columns["success"], bool)
+
+    @property
+    def success(self) -> bool:
+        """Whether every grid point was solved."""
+        return bool(self.point_success.all())
+
+    @property
+    def failed(self) -> int:
+        return int(self.points - self.point_success.sum())
+
+    def column(self, name: str) -> np.ndarray:
+        if name not in self.columns:
+            raise InputError(f"no column {name!r} in the sweep; columns: {', '.join(self.columns)}")
+        return np.asarray(self.columns[name])
+
+    def rows(self) -> list[dict]:
+        names = list(self.columns)
+        cols = [np.asarray(self.columns[n]) for n in names]
+        return [{n: c[i].item() for n, c in zip(names, cols)} for i in range(self.points)]
+
+    def to_csv(self, path) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        names = list(self.columns)
+        cols = [np.asarray(self.columns[n]) for n in names]
+        with path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(names)
+            for i in range(self.points):
+                w.writerow([_cell(c[i]) for c in cols])
+        return path
+
+    def to_dict(self, table: bool | None = None) -> dict:
+        """JSON-ready summary; the table is included up to ``TABLE_IN_JSON_MAX`` points (or if asked)."""
+        out = {
+            "problem": self.problem, "driver": "sweep", "kind": self.kind,
+            "grid": {k: np.asarray(v).tolist() for k, v in self.grid.items()}, "params": self.params,
+            "points": self.points, "succeeded": int(self.point_success.sum()), "failed": self.failed,
+            "retried": self.retried, "wall_time": self.wall_time, "timings": self.timings,
+            "columns": list(self.columns), "messages": self.messages[:20],
+        }
+        if table or (table is None and self.points <= TABLE_IN_JSON_MAX):
+            out["table"] = {k: np.asarray(v).tolist() for k, v in self.columns.items()}
+        else:
+            out["table"] = "sweep.csv"
+        return jsonable(out)
+
+    def to_json(self, path) -> Path:
+        return write_json(self.to_dict(table=True), path)
+
+    def plot(self, y: str, x: str | None = None, by: str | None = None, path=None, ax=None, max_lines: int = 12):
+        """Plot column ``y`` against grid parameter ``x``, one line per value of ``by``.
+
+        Defaults: ``x`` is the last grid key, ``by`` the first (when there are two or more).
+        Other grid keys are held at their first value. Failed points are left out.
+        """
+        from ..plotting import new_figure, save_figure
+
+        keys = list(self.grid)
+        x = x or keys[-1]
+        if by is None and len(keys) > 1:
+            by = keys[0] if keys[0] != x else keys[1]
+        for name in (x, by):
+            if name is not None and name not in self.grid:
+                raise InputError(f"{name!r} is not a grid parameter; grid: {', '.join(keys)}")
+        yv = self.column(y).astype(float)
+        mask = self.point_success.copy()
+        for k in keys:
+            if k not in (x, by):
+                mask &= np.isclose(self.column(k), self.grid[k][0])
+        fig = None
+        if ax is None:
+            fig, ax = new_figure()
+        groups = [None] if by is None else list(self.grid[by])
+        if len(groups) > max_lines:
+            groups = [groups[i] for i in np.unique(np.linspace(0, len(groups) - 1, max_lines).round().astype(int))]
+        for gv in groups:
+            m = mask if gv is None else mask & np.isclose(self.column(by), gv)
+            xs = self.column(x)[m]
+            order = np.argsort(xs)
+            ax.plot(xs[order], yv[m][order], "-" if m.sum() > 15 else "o-", ms=3,
+                    label=None if gv is None else f"{by} = {gv:.4g}")
+        ax.set_xlabel(x)
+        ax.set_ylabel(y)
+        ax.grid(True, alpha=0.3)
+        if by is not None:
+            ax.legend(fontsize=8)
+        ax.set_title(f"{self.problem}: {y}")
+        if fig is None:
+            return ax
+        return save_figure(fig, path) if path is not None else fig
+
+    def save(self, directory) -> list[Path]:
+        """Write ``sweep.csv``, one ``sweep_<unknown>.png`` per unknown and ``sweep_outputs.png``
+        (every output against the last grid parameter, one line per value of the first)."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        paths = [self.to_csv(directory / "sweep.csv")]
+        if not self.point_success.any():
+            return paths
+        for name in self.variable_columns:
+            safe = "".join(ch if ch.isalnum() or ch in "_-" else "_" for ch in name)
+            paths.append(self.plot(name, path=directory / f"sweep_{safe}.png"))
+        outs = [o for o in self.output_columns if o not in self.variable_columns]
+        if outs:
+            from ..plotting import new_figure, save_figure
+
+            ncols = min(3, len(outs))
+            nrows = math.ceil(len(outs) / ncols)
+            fig, axes = new_figure(nrows, ncols, size=(4.2 * ncols, 3.0 * nrows), squeeze=False)
+            fig.set_layout_engine(None)  # constrained layout costs seconds on a dozen panels
+            fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.94, wspace=0.35, hspace=0.45)
+            for k, ax in enumerate(axes.ravel()):
+                if k < len(outs):
+                    self.plot(outs[k], ax=ax)
+                    ax.set_title(outs[k], fontsize=9)
+                    if k and ax.get_legend() is not None:
+                        ax.get_legend().remove()
+                else:
+                    ax.set_visible(False)
+            paths.append(save_figure(fig, directory / "sweep_outputs.png"))
+        return paths
+
+    def summary_text(self) -> str:
+        grid = " x ".join(f"{k}[{len(v)}: {np.min(v):g}..{np.max(v):g}]" for k, v in self.grid.items())
+        lines = [f"{self.problem} sweep over {grid}: {self.points - self.failed}/{self.points} points solved "
+                 f"in {self.wall_time:.2f} s" + (f" ({self.retried} retried individually)" if self.retried else "")]
+        ok = self.point_success
+        for name in self.variable_columns + self.output_columns[:6]:
+            v = self.column(name).astype(float)[ok]
+            if v.size:
+                lines.append(f"  {name}: {np.min(v):.6g} .. {np.max(v):.6g}")
+        if self.failed:
+            lines.append(f"  {self.failed} points failed; first: {self.messages[0] if self.messages else ''}")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return f"SweepResult({self.problem!r}, {self.points} points, {self.failed} failed)"
+
+
+def _cell(v):
+    if isinstance(v, (np.bool_, bool)):
+        return bool(v)
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v)) if math.isfinite(v) else ""
+    return v
+
+
+def _guesses(cp, guess, P) -> np.ndarray:
+    n = P.shape[0]
+    if isinstance(guess, np.ndarray) and guess.ndim == 2:
+        if guess.shape != (n, cp.nx):
+            raise InputError(f"guess array has shape {guess.shape}, expected ({n}, {cp.nx}): one row per grid point")
+        return guess.astype(float)
+    if callable(guess) or (guess is None and callable(cp.problem.metadata.get("guess"))):
+        return np.array([guess_vector(cp, guess, P[i]) for i in range(n)])
+    x0 = guess_vector(cp, guess, P[0])
+    return np.tile(x0, (n, 1))
+
+
+def _neighbour(index: tuple) -> tuple | None:
+    """The previous grid point along the last axis that is not at its start (continuation order)."""
+    for a in range(len(index) - 1, -1, -1):
+        if index[a] > 0:
+            prev = list(index)
+            prev[a] -= 1
+            return tuple(prev)
+    return None
+
+
+def sweep(problem, grid: dict, params: dict | None = None, guess=None, method: str = "sqp", objective=0,
+          tol: float = RESIDUAL_TOL, sensitivities: bool = True, retry: bool = True, progress: bool | None = None,
+          x0=None, engine: str = "batch", executor=None, workers=None, scheduler=None, store=None) -> SweepResult:
+    """Solve a root or optimisation problem at every point of a parameter grid.
+
+    Parameters
+    ----------
+    problem : Problem or CompiledProblem
+    grid : dict
+        Parameter name -> list of values; the points are their product (first key slowest).
+    params : dict, optional
+        Fixed overrides of the other parameters.
+    guess : dict, sequence, callable or array (N, nx), optional
+        Root problems: start points (one for all, ``guess(params)`` per point, or one row per
+        point). Default: the problem's ``metadata["guess"]`` or the centre of the bounds.
+    method, objective : optimisation problems: the local method and which objective.
+    x0 : optimisation problems: start of the first point (default the centre of the bounds).
+    executor, workers, scheduler, store : accepted for the command line; a sweep runs in this
+        process (one mapped call, or a continuation chain), so only the serial executor is valid.
+    tol : root problems: residual tolerance.
+    sensitivities : add ``d<x>/d<p>`` columns.
+    retry : root problems: retry failed points individually (neighbour guess, least squares).
+    engine : {"batch", "rootfinder"}
+        Root problems: ``"batch"`` runs Newton on all points at once (one mapped residual and
+        Jacobian call per iteration, batched linear solves, per-point backtracking);
+        ``"rootfinder"`` makes one call of CasADi's ``newton`` rootfinder mapped over the points.
+        Both give the same roots; the batch engine is 5-10x faster on small systems because
+        the mapped rootfinder pays a per-point call overhead of about 50 us.
+
+    Returns
+    -------
+    SweepResult
+    """
+    if executor not in (None, "serial") or workers not in (None, 1) or scheduler is not None or store is not None:
+        raise InputError("sweep runs in this process (one mapped rootfinder call, or a warm-started "
+                         "continuation chain); drop --executor/--workers/--scheduler/--store")
+    if engine not in ENGINES:
+        raise InputError(f"unknown engine {engine!r}; choose one of {', '.join(ENGINES)}")
+    cp = compile(problem)
+    arrays = _grid_arrays(cp, grid)
+    base = cp.param_vector(params)
+    keys = list(arrays)
+    shape = tuple(len(arrays[k]) for k in keys)
+    index_list = list(itertools.product(*[range(s) for s in shape]))
+    n = len(index_list)
+    P = np.tile(base, (n, 1))
+    for a, k in enumerate(keys):
+        j = cp.parameter_names.index(k)
+        P[:, j] = np.array([arrays[k][idx[a]] for idx in index_list])
+    t0 = time.perf_counter()
+    if cp.kind == "root" or (cp.equation_names and not cp.objective_names):
+        res = _sweep_root(cp, P, index_list, guess, tol, sensitivities, retry, progress, engine)
+    else:
+        res = _sweep_opt(cp, P, index_list, method, objective, sensitivities, progress, x0)
+    columns, var_cols, out_cols, sens_cols, retried, messages, timings = res
+    cols = {k: P[:, cp.parameter_names.index(k)] for k in keys}
+    for k in cp.parameter_names:
+        if k not in cols and params and k in params:
+            cols[k] = P[:, cp.parameter_names.index(k)]
+    cols.update(columns)
+    fixed = {k: float(v) for k, v in cp.params_dict(base).items() if k not in arrays}
+    return SweepResult(problem=cp.name, kind=cp.kind, grid={k: arrays[k] for k in keys}, params=fixed,
+                       columns=cols, parameter_columns=list(keys), variable_columns=var_cols,
+                       output_columns=out_cols, sensitivity_columns=sens_cols,
+                       wall_time=time.perf_counter() - t0, retried=retried, messages=messages, timings=timings)
+
+
+def _sens_columns(cp, S, columns) -> list[str]:
+    names = []
+    for i, xn in enumerate(cp.variable_names):
+        for j, pn in enumerate(cp.parameter_names):
+            name = f"d{xn}/d{pn}"
+            columns[name] = S[:, i, j]
+            names.append(name)
+    return names
+
+
+class _BatchEvaluator:
+    """Mapped ``(x, p) -> (r, dr/dx)`` and ``(x, p) -> r`` over n points, called through
+    ``Function.buffer()`` on NumPy arrays (no DM conversion). The buffers live as long as this
+    object (a collected buffer must never be triggered)."""
+
+    def __init__(self, cp, n: int):
+        x, p, r = cp.x_symbol, cp.p_symbol, cp.expressions["r"]
+        nx = cp.nx
+        self.rj_f = ca.Function("r_jac", [x, p], [ca.densify(r), ca.densify(ca.jacobian(r, x))]).map(n)
+        self.r_f = ca.Function("r", [x, p], [ca.densify(r)]).map(n)
+        # column-major (nx, n) CasADi matrices are C-ordered (n, nx) NumPy arrays
+        self.X = np.zeros((n, nx))
+        self.P = np.zeros((n, max(cp.np_, 0)))
+        self.r = np.zeros((n, nx))
+        self.Jt = np.zeros((n, nx, nx))  # Jt[k, j, i] = dr_i/dx_j at point k
+        self.rj_buf, self.rj_go = self.rj_f.buffer()
+        self.r_buf, self.r_go = self.r_f.buffer()
+        for buf in (self.rj_buf, self.r_buf):
+            buf.set_arg(0, memoryview(self.X))
+            buf.set_arg(1, memoryview(self.P))
+            buf.set_res(0, memoryview(self.r))
+        self.rj_buf.set_res(1, memoryview(self.Jt))
+
+    def rj(self, X):
+        self.X[:] = X
+        self.rj_go()
+        return self.r.copy(), self.Jt.transpose(0, 2, 1).copy()
+
+    def resid(self, X):
+        self.X[:] = X
+        self.r_go()
+        return self.r.copy()
+
+
+class _OutputEvaluator:
+    """Mapped ``(x, p) -> (r, y)`` over n points through ``Function.buffer()``."""
+
+    def __init__(self, cp, n: int):
+        x, p = cp.x_symbol, cp.p_symbol
+        self.f = ca.Function("r_y", [x, p], [ca.densify(cp.expressions["r"]), ca.densify(cp.expressions["y"])]).map(n)
+        self.X, self.P = np.zeros((n, cp.nx)), np.zeros((n, cp.np_))
+        self.r, self.y = np.zeros((n, cp.nx)), np.zeros((n, len(cp.output_names)))
+        self.buf, self.go = self.f.buffer()
+        for i, a in enumerate((self.X, self.P)):
+            self.buf.set_arg(i, memoryview(a))
+        for i, a in enumerate((self.r, self.y)):
+            self.buf.set_res(i, memoryview(a))
+
+    def __call__(self, X, P):
+        self.X[:] = X
+        self.P[:] = P
+        self.go()
+        return self.r.copy(), self.y.copy()
+
+
+def _output_evaluator(cp, n: int) -> _OutputEvaluator:
+    c = _cache(cp)
+    key = ("outputs", n)
+    if key not in c:
+        c[key] = _OutputEvaluator(cp, n)
+    return c[key]
+
+
+def _evaluator(cp, n: int, P) -> _BatchEvaluator:
+    c = _cache(cp)
+    key = ("batch_newton", n)
+    if key not in c:
+        c[key] = _BatchEvaluator(cp, n)
+    ev = c[key]
+    ev.P[:] = P
+    return ev
+
+
+def _max_abs(r):
+    norm = np.max(np.abs(r), axis=1) if r.shape[1] else np.zeros(r.shape[0])
+    return np.where(np.isfinite(norm), norm, np.inf)
+
+
+def batch_newton(cp, X0, P, tol: float = RESIDUAL_TOL, max_iter: int = 50, max_halvings: int = 8):
+    """Newton's method on all points at once: one mapped residual+Jacobian call per iteration,
+    batched (nx x nx) solves in NumPy, and a per-point backtracking line search on max|r|.
+
+    Iterates to ``1e-3 * tol`` (a quadratic step costs little) and returns
+    ``(X, converged, iterations)`` with ``converged`` judged against ``tol``. Points whose Jacobian
+    turns singular or whose line search stalls stop iterating (the caller retries them).
+    """
+    n, nx = X0.shape
+    ev = _evaluator(cp, n, P)
+    target = 1e-3 * tol
+    X = X0.astype(float).copy()
+    r, J = ev.rj(X)
+    norm = _max_abs(r)
+    active = norm > target
+    it = 0
+    for it in range(1, max_iter + 1):
+        good = active & np.isfinite(J).all(axis=(1, 2))
+        if good.any():
+            good[good] = np.abs(np.linalg.det(J[good])) > 1e-300
+        active &= good
+        if not active.any():
+            break
+        step = np.zeros_like(X)
+        step[active] = np.linalg.solve(J[active], r[active][..., None])[..., 0]
+        trial = X - step
+        rt, Jt = ev.rj(trial)
+        tnorm = _max_abs(rt)
+        # backtrack where the full step does not reduce max|r| (points already within tol just stop)
+        need = active & ~(tnorm < norm) & (norm > tol)
+        done = active & ~(tnorm < norm) & (norm <= tol)
+        if need.any():
+            t = np.ones(n)
+            for _ in range(max_halvings):
+                t[need] *= 0.5
+                trial[need] = X[need] - t[need, None] * step[need]
+                tnorm[need] = _max_abs(ev.resid(trial))[need]
+                need &= ~(tnorm < norm)
+                if not need.any():
+                    break
+            rt, Jt = ev.rj(trial)
+            tnorm = _max_abs(rt)
+        accept = active & ~need & ~done
+        X[accept], r[accept], J[accept], norm[accept] = trial[accept], rt[accept], Jt[accept], tnorm[accept]
+        active = accept & (norm > target)
+    return X, norm <= tol, it
+
+
+def _sweep_root(cp, P, index_list, guess, tol, sensitivities, retry, progress, engine="batch"):
+    _check_root_problem(cp)
+    n = P.shape[0]
+    X0 = _guesses(cp, guess, P)
+    timings = {}
+    t0 = time.perf_counter()
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            if engine == "batch":
+                X, _, nit = batch_newton(cp, X0, P, tol)
+                timings["newton_iterations"] = nit
+            else:
+                X = np.asarray(mapped_rootfinder(cp, n)(X0.T, P.T), float).reshape(cp.nx, n).T
+    except RuntimeError:
+        X = np.full((n, cp.nx), np.nan)
+    timings["newton"] = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    finite = np.all(np.isfinite(X), axis=1)
+    Xe = np.where(finite[:, None], X, cp.reference_x)
+    try:
+        rv, Y = _output_evaluator(cp, n)(Xe, P)
+    except RuntimeError:
+        rv, Y = np.full((n, cp.nx), np.nan), np.full((n, len(cp.output_names)), np.nan)
+    rnorm = np.where(finite, _max_abs(rv), np.inf)
+    ok = (rnorm <= tol) & in_bounds(cp, Xe) & finite
+    timings["evaluate"] = time.perf_counter() - t1
+    messages, retried = [], 0
+    t2 = time.perf_counter()
+    position = {idx: i for i, idx in enumerate(index_list)}
+    bad = np.flatnonzero(~ok)
+    if retry and bad.size:
+        bar = progress_bar(bad.size, f"{cp.name}: retrying", progress)
+        for i in bad:
+            retried += 1
+            nb = _neighbour(index_list[i])
+            start = X0[i]
+            if nb is not None and ok[position[nb]]:
+                start = X[position[nb]]
+            r = solve_root(cp, guess=start, params=cp.params_dict(P[i]), tol=tol, sensitivities=False)
+            if not r.success and not np.array_equal(start, X0[i]):
+                r2 = solve_root(cp, guess=X0[i], params=cp.params_dict(P[i]), tol=tol, sensitivities=False)
+                r = r2 if (r2.success or r2.residual_norm < r.residual_norm) else r
+            X[i] = [r.x[k] for k in cp.variable_names]
+            rnorm[i] = r.residual_norm
+            ok[i] = r.success
+            Y[i] = [r.outputs[k] for k in cp.output_names] if cp.output_names else Y[i]
+            if not r.success:
+                messages.append(f"point {i} ({cp.params_dict(P[i])}): {r.message}")
+            bar.update(1)
+        bar.close()
+    elif bad.size:
+        messages += [f"point {i}: newton failed, |r| = {rnorm[i]:.3g}" for i in bad[:20]]
+    timings["retry"] = time.perf_counter() - t2
+    X[~ok] = np.where(np.isfinite(X[~ok]), X[~ok], np.nan)
+    columns = {}
+    for j, name in enumerate(cp.variable_names):
+        columns[name] = X[:, j]
+    for j, name in enumerate(cp.output_names):
+        columns[name] = np.where(ok, Y[:, j], np.nan)
+    sens_cols = []
+    if sensitivities:
+        t3 = time.perf_counter()
+        S = np.full((n, cp.nx, cp.np_), np.nan)
+        if ok.any():
+            S[ok] = root_sensitivities_batch(cp, X[ok], P[ok])
+        sens_cols = _sens_columns(cp, S, columns)
+        timings["sensitivities"] = time.perf_counter() - t3
+    columns["residual_norm"] = rnorm
+    columns["success"] = ok
+    return columns, list(cp.variable_names), list(cp.output_names), sens_cols, retried, messages, timings
+
+
+def _sweep_opt(cp, P, index_list, method, objective, sensitivities, progress, x0):
+    idx_obj = cp._check_objective(objective)
+    n = P.shape[0]
+    X = np.full((n, cp.nx), np.nan)
+    F = np.full((n, len(cp.objective_names)), np.nan)
+    G = np.full((n, len(cp.constraint_names)), np.nan)
+    Y = np.full((n, len(cp.output_names)), np.nan)
+    S = np.full((n, cp.nx, cp.np_), np.nan)
+    ok = np.zeros(n, bool)
+    nit = np.zeros(n, int)
+    position = {idx: i for i, idx in enumerate(index_list)}
+    start0 = cp.reference_x if x0 is None else cp.x_vector(x0)
+    messages = []
+    bar = progress_bar(n, f"{cp.name}: sweep", progress)
+    for i, idx in enumerate(index_list):
+        nb = _neighbour(idx)
+        start = X[position[nb]] if (nb is not None and ok[position[nb]]) else start0
+        raw = cp.solve_nlp(start, P[i], method=method, objective=idx_obj)
+        res = result_from_raw(cp, raw, P[i], method, idx_obj)
+        if not res.success and not np.array_equal(start, start0):
+            raw2 = cp.solve_nlp(start0, P[i], method=method, objective=idx_obj)
+            res2 = result_from_raw(cp, raw2, P[i], method, idx_obj)
+            if res2.success:
+                raw, res = raw2, res2
+        X[i] = raw.x
+        F[i] = list(res.objectives.values())
+        if G.shape[1]:
+            G[i] = list(res.constraints.values())
+        if Y.shape[1]:
+            Y[i] = list(res.outputs.values())
+        ok[i] = res.success
+        nit[i] = res.nit
+        if not res.success:
+            messages.append(f"point {i} ({cp.params_dict(P[i])}): {res.message}")
+        if sensitivities and res.success:
+            S[i] = kkt_sensitivity_matrix(cp, raw, P[i], idx_obj)
+        bar.update(1)
+    bar.close()
+    columns = {}
+    for j, name in enumerate(cp.variable_names):
+        columns[name] = X[:, j]
+    for j, name in enumerate(cp.objective_names):
+        columns[name] = F[:, j]
+    for j, name in enumerate(cp.constraint_names):
+        columns[name] = G[:, j]
+    for j, name in enumerate(cp.output_names):
+        columns[name] = Y[:, j]
+    sens_cols = _sens_columns(cp, S, columns) if sensitivities else []
+    columns["nit"] = nit
+    columns["success"] = ok
+    outs = list(cp.objective_names) + list(cp.output_names)
+    return columns, list(cp.variable_names), outs, sens_cols, 0, messages, {}

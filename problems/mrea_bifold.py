@@ -292,12 +292,16 @@ def yield_force_fit(current, fit: str = "femm"):
     return 1e3 * (((a3 * current + a2) * current + a1) * current + a0)
 
 
+#: Highest current each fit is used to: the FEMM curve is flat "starting from current I = 2.6 A" and
+#: "the maximum controllable damping force [is] generated at I = 2.6 A" (Section 4.9; the cubic
+#: itself peaks at 2.654 A); the analytic yield stress reaches its 48 kPa cap at 3.0 A.
+CONTROL_LIMIT = {"femm": 2.6, "analytic": 3.0}
+
+
 def current_range(fit: str = "femm") -> tuple[float, float]:
-    """Currents [A] over which the fit increases: [0, 3] (analytic), [0, 2.654] (FEMM: its peak)."""
-    a3, a2, a1, _ = _fit_coefficients(fit)
-    roots = np.roots([3 * a3, 2 * a2, a1])
-    peaks = sorted(float(r.real) for r in roots if abs(r.imag) < 1e-12 and 0 < r.real < 3.0)
-    return 0.0, (peaks[0] if peaks else 3.0)
+    """Currents [A] over which a fit is used and increases: [0, 2.6] (FEMM), [0, 3.0] (analytic)."""
+    _fit_coefficients(fit)
+    return 0.0, CONTROL_LIMIT[fit]
 
 
 def current_for_yield_force(F, fit: str = "femm"):
@@ -316,7 +320,7 @@ def current_for_yield_force(F, fit: str = "femm"):
     Raises
     ------
     od.InputError
-        When a force exceeds what the fit reaches (13.95 kN FEMM at 2.654 A, 14.76 kN analytic at 3 A).
+        When a force exceeds what the fit reaches (13.94 kN FEMM at 2.6 A, 14.76 kN analytic at 3 A).
     """
     coeffs = _fit_coefficients(fit)
     _, i_max = current_range(fit)

@@ -27,11 +27,9 @@ import casadi as ca
 import numpy as np
 
 import optdesign as od
+from problems import mrea_bifold as mrea
 from problems import sdof_landing as sdof
-
-#: yield-force fits of Fig. 4.22 (kN, I in A): coefficients of I³, I², I, 1 and the saturation current
-FITS = {"femm": ((0.0543, -2.2634, 10.864, 0.0443), 2.6),       # Eq. (4.41)
-        "analytic": ((-0.7408, 3.1233, 2.2031, 0.0443), 3.0)}   # Eq. (4.40)
+from problems.mrea_bifold import yield_force_fit as yield_force  # Eqs. (4.40)/(4.41), N at I [A]
 
 THESIS = {
     # Table 6.1 per MREA at v0 = 4.5 m/s, L = 1: current [A], yield force [N], desired stroking load [N]
@@ -45,42 +43,34 @@ THESIS = {
 }
 
 
-def _check_model(model: str):
-    if model not in FITS:
-        raise od.InputError(f"unknown yield-force fit {model!r}; choose 'femm' (Eq. 4.41) or 'analytic' (Eq. 4.40)")
-    return FITS[model]
+def saturation_current(model: str = "femm") -> float:
+    """Highest current of the yield-force fit (2.6 A FEMM, 3.0 A analytic; see mrea_bifold.CONTROL_LIMIT)."""
+    return mrea.current_range(model)[1]
 
 
-def yield_force(current, model: str = "femm"):
-    """MR yield force per MREA [N] at ``current`` [A] (Eq. 4.41 or 4.40); works on CasADi symbols."""
-    (a, b, c, d), _ = _check_model(model)
-    return 1000.0 * (((a * current + b) * current + c) * current + d)
+def control_current(force: float, model: str = "femm") -> tuple[float, str]:
+    """Current [A] for the yield force ``force`` [N] per MREA, with the controller's status.
 
-
-def current_for_yield_force(force: float, model: str = "femm") -> tuple[float, str]:
-    """Current [A] that makes the yield force ``force`` [N] per MREA, inverting Eq. (4.41)/(4.40).
-
-    Returns ``(current, status)`` with status ``"ok"``, ``"field-off"`` (force at or below
-    F(0): I = 0) or ``"saturated"`` (force above F(I_sat): the current is capped at I_sat and the
-    force is beyond the damper's capability).
+    Returns ``(current, status)``: ``"ok"``; ``"field-off"`` (force at or below F(0) = 44.3 N:
+    I = 0); or ``"saturated"`` (force above F(I_sat): the current is capped at I_sat and the force
+    is beyond the damper's capability). The inversion itself is
+    :func:`problems.mrea_bifold.current_for_yield_force`.
     """
-    (a, b, c, d), i_sat = _check_model(model)
     force = float(force)
     if not math.isfinite(force):
         raise od.InputError(f"yield force must be a finite number of newtons, got {force!r}")
-    if force <= yield_force(0.0, model):
+    i_sat = saturation_current(model)
+    if force <= float(yield_force(0.0, model)):
         return 0.0, "field-off"
-    if force > yield_force(i_sat, model):
+    if force > float(yield_force(i_sat, model)):
         return i_sat, "saturated"
-    roots = np.roots([a, b, c, d - force / 1000.0])
-    real = [r.real for r in roots if abs(r.imag) < 1e-9 and -1e-12 <= r.real <= i_sat + 1e-12]
-    return float(min(real)), "ok"
+    return float(mrea.current_for_yield_force(force, model)), "ok"
 
 
 def build(k=sdof.TABLE_5_1["k_baseline"], m=sdof.TABLE_5_1["m"], c=sdof.TABLE_5_1["c"], v0=sdof.TABLE_5_1["v0"],
           S=sdof.TABLE_5_1["S"], L=sdof.TABLE_5_1["L"], model: str = "femm") -> od.Problem:
     """Inverse model as one root problem: Bingham numbers and the two currents (Section 6.3.2)."""
-    (_, i_sat) = _check_model(model)
+    i_sat = saturation_current(model)
     p = od.Problem("semi-active", description="semi-active inverse model: sink rate -> optimum Bingham "
                    f"numbers -> yield forces -> MREA currents (Eq. {'4.41 FEMM' if model == 'femm' else '4.40'}, "
                    "thesis Ch. 6)")
@@ -105,11 +95,11 @@ def inverse_model(v0: float, design: str = "G", L: float = 1.0, model: str = "fe
     if not r.success:
         return {"success": False, "message": r.message}
     fc, fr = r.outputs["Fy_c_damper"], r.outputs["Fy_r_damper"]
-    ic, sc = current_for_yield_force(fc, model)
-    ir, sr = current_for_yield_force(fr, model)
+    ic, sc = control_current(fc, model)
+    ir, sr = control_current(fr, model)
     return {"success": True, "Bi_c": r.x["Bi_c"], "Bi_r": r.x["Bi_r"], "t_c": r.x["t_c"], "Fy_c": fc, "Fy_r": fr,
             "F_off": r.outputs["F_off_damper"], "I_c": ic, "I_c_status": sc, "I_r": ir, "I_r_status": sr,
-            "F_max": yield_force(FITS[model][1], model)}
+            "F_max": float(yield_force(saturation_current(model), model))}
 
 
 def simulate(kind: str, design: str = "G", v0: float = 4.5, L: float = 1.0, t_end: float = 2.5, n: int = 1001,
@@ -242,7 +232,7 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
         sat = [v for v, st in reasons.items() if st == "saturated"]
         off = [v for v, st in reasons.items() if st != "saturated"]
         if sat:
-            ax.plot(sat, [FITS["femm"][1]] * len(sat), "x", color="C3", ms=10, mew=2,
+            ax.plot(sat, [saturation_current("femm")] * len(sat), "x", color="C3", ms=10, mew=2,
                     label=f"{d}: beyond capability (capped at 2.6 A)")
         if off:
             ax.plot(off, [0.0] * len(off), "s", mfc="none", color=ax.lines[-2].get_color(), ms=7,

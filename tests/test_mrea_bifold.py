@@ -132,7 +132,7 @@ def test_yield_force_against_current_and_its_inverse():
         assert np.all(np.diff(I) > 0) and I.max() <= m.current_range(fit)[1]
     assert m.current_for_yield_force(11523.7, "femm") == pytest.approx(1.5211, abs=1e-3)
     assert m.current_for_yield_force(10.0) == 0.0                                          # below the fit's offset
-    assert m.current_range("femm")[1] == pytest.approx(2.6533, abs=1e-3)
+    assert m.current_range("femm")[1] == 2.6  # Section 4.9: the FEMM force is flat from 2.6 A
     with pytest.raises(od.InputError, match="maximum"):
         m.current_for_yield_force(14.0e3, "femm")
     with pytest.raises(od.InputError, match="fit"):

@@ -16,14 +16,14 @@ def test_registry():
 
 @pytest.mark.parametrize("model", ["femm", "analytic"])
 def test_current_inversion_round_trip(model):
-    i_sat = sa.FITS[model][1]
+    i_sat = sa.saturation_current(model)
     for i in np.linspace(0.05, i_sat - 0.01, 9):
-        current, status = sa.current_for_yield_force(sa.yield_force(i, model), model)
+        current, status = sa.control_current(sa.yield_force(i, model), model)
         assert status == "ok" and current == pytest.approx(i, abs=1e-9)
-    assert sa.current_for_yield_force(10.0, model) == (0.0, "field-off")
-    assert sa.current_for_yield_force(sa.yield_force(i_sat, model) + 1, model) == (i_sat, "saturated")
+    assert sa.control_current(10.0, model) == (0.0, "field-off")
+    assert sa.control_current(sa.yield_force(i_sat, model) + 1, model) == (i_sat, "saturated")
     with pytest.raises(od.InputError, match="femm"):
-        sa.current_for_yield_force(1000.0, "magic")
+        sa.control_current(1000.0, "magic")
 
 
 def test_table_6_1():

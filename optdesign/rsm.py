@@ -748,6 +748,45 @@ class Surrogate:
         return paths
 
 
+def surrogate_problem(name: str, variables, surfaces: dict, objectives, constraints=(), outputs=(),
+                      description: str = ""):
+    """Declare a Problem whose objectives, constraints and outputs are fitted response surfaces.
+
+    The one place where fitted surfaces become a symbolic (CasADi) problem; :func:`surrogate` and
+    :func:`optdesign.surrogate_optimize` both build their surrogates here.
+
+    Parameters
+    ----------
+    name : str
+    variables : list of dict
+        Keyword arguments of :meth:`Problem.variable` (``name``, ``lower``, ``upper``, ...), in
+        the order of the surfaces' columns.
+    surfaces : dict
+        Response name -> :class:`ResponseSurface`.
+    objectives : list of (name, sense, unit)
+        ``sense`` is ``"min"`` or ``"max"``.
+    constraints : list of (name, lower, upper)
+    outputs : list of (name, unit)
+    """
+    from .problem import Problem, bounded
+
+    def clean(n):  # vector constraints are named "g[0]"; Problem names must be identifiers
+        return n.replace("[", "_").replace("]", "")
+    for n in [o[0] for o in objectives] + [c[0] for c in constraints] + [o[0] for o in outputs]:
+        if n not in surfaces:
+            raise InputError(f"no fitted surface for response {n!r}; fitted: {', '.join(surfaces)}")
+    s = Problem(name, description=description)
+    xs = [s.variable(**v) for v in variables]
+    for n, sense, unit in objectives:
+        expr = surfaces[n].expression(xs)
+        (s.maximize if sense == "max" else s.minimize)(expr, name=clean(n), unit=unit)
+    for n, lo, hi in constraints:
+        s.subject_to(bounded(lo, surfaces[n].expression(xs), hi), name=clean(n))
+    for n, unit in outputs:
+        s.output(clean(n), surfaces[n].expression(xs), unit=unit)
+    return s
+
+
 def surrogate(problem, design="bbd", *, evaluate=None, model="quadratic", select=None, alpha: float = 0.05,
               executor=None, name: str | None = None, progress: bool | None = None, drop_nonfinite: bool = False,
               **design_kw) -> Surrogate:
@@ -776,7 +815,7 @@ def surrogate(problem, design="bbd", *, evaluate=None, model="quadratic", select
     """
     from . import doe
     from .compiled import compile as _compile
-    from .problem import Problem, bounded
+    from .problem import Problem
     if not isinstance(problem, Problem):
         raise InputError(f"surrogate() needs an od.Problem, got {type(problem).__name__}")
     if problem.equations:
@@ -812,19 +851,13 @@ def surrogate(problem, design="bbd", *, evaluate=None, model="quadratic", select
         responses = {n: np.array([float(r[n]) for r in rows]) for n in wanted}
     surfaces = {n: fit(d.points, responses[n], model=model, names=d.names, select=select, alpha=alpha,
                        response=n, drop_nonfinite=drop_nonfinite) for n in wanted}
-    s = Problem(name or f"{problem.name}-surrogate",
-                description=f"{model} response-surface surrogate of {problem.name} ({len(d)}-run {d.kind} design)")
-    xs = [s.variable(v.name, v.lower, v.upper, unit=v.unit, label=v.label, scale=v.scale,
-                     display_unit=v.display_unit, display_factor=v.display_factor) for v in problem.variables]
-
-    def clean(n):  # vector constraints are named "g[0]"; Problem names must be identifiers
-        return n.replace("[", "_").replace("]", "")
-    for o in problem.objectives:
-        expr = surfaces[o.name].expression(xs)
-        (s.maximize if o.sense == "max" else s.minimize)(expr, name=clean(o.name), unit=o.unit)
-    for c in problem.constraints:
-        s.subject_to(bounded(c.lower, surfaces[c.name].expression(xs), c.upper), name=clean(c.name))
-    for n in outs:
-        s.output(clean(n), surfaces[n].expression(xs), unit=problem.output_units.get(n))
+    variables = [dict(name=v.name, lower=v.lower, upper=v.upper, unit=v.unit, label=v.label, scale=v.scale,
+                      display_unit=v.display_unit, display_factor=v.display_factor) for v in problem.variables]
+    s = surrogate_problem(name or f"{problem.name}-surrogate", variables, surfaces,
+                          objectives=[(o.name, o.sense, o.unit) for o in problem.objectives],
+                          constraints=[(c.name, c.lower, c.upper) for c in problem.constraints],
+                          outputs=[(n, problem.output_units.get(n)) for n in outs],
+                          description=f"{model} response-surface surrogate of {problem.name} "
+                                      f"({len(d)}-run {d.kind} design)")
     s.metadata["surrogate_of"] = problem.name
     return Surrogate(problem=s, surfaces=surfaces, design=d, responses=responses, source=problem.name)

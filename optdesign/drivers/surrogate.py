@@ -315,17 +315,15 @@ def _fit_all(spec, X, Y, model, select, alpha):
 
 
 def _surrogate_problem(spec, surfaces, box, round_no):
-    from ..problem import bounded
+    from ..rsm import surrogate_problem
 
-    p, syms = _template_problem(spec, box, name=f"{spec.name}-surrogate-r{round_no}")
-    xs = [syms[k] for k in spec.names]
-    obj = surfaces[spec.objective].expression(xs)
-    (p.maximize if spec.sense == "max" else p.minimize)(obj, name=spec.objective)
-    for c, (lo, hi) in spec.constraints.items():
-        p.subject_to(bounded(lo, surfaces[c].expression(xs), hi), name=c)
-    for o in spec.outputs:
-        p.output(o, surfaces[o].expression(xs))
-    return p
+    variables = [dict(name=k, lower=box[k][0] if box is not None else lo, upper=box[k][1] if box is not None else hi,
+                      unit=spec.units.get(k)) for k, (lo, hi) in spec.variables.items()]
+    return surrogate_problem(f"{spec.name}-surrogate-r{round_no}", variables, surfaces,
+                             objectives=[(spec.objective, spec.sense, None)],
+                             constraints=[(c, lo, hi) for c, (lo, hi) in spec.constraints.items()],
+                             outputs=[(o, None) for o in spec.outputs],
+                             description=f"response-surface surrogate of {spec.name}")
 
 
 def _fit_stats(s) -> dict:

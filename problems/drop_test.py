@@ -171,6 +171,17 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
             "Eq. (2.4) at the tabulated 262 mm; the thesis's 1220 kg corresponds to about 257 mm, "
             "the ABAQUS peak of Fig. 2.6")
         rows.append(row("Table 2.6", f"m_e {test}", me_t, ev["outputs"]["m_e"], 0.005, unit="kg", note=note))
+        # Table 2.6 was read off Figs. 2.4/2.5; ours are the analytic charts at the drop's v0 and L.
+        # 5 %: the analytic and ABAQUS deflections of Table 2.4 differ by up to 4 %, plus reading a chart.
+        d_chart = 1000 * root.x["delta"]
+        rows.append(row("Figs. 2.4/2.5", f"delta_max read at the {test} drop (v0={v0:g}, L={L:g})", 1000 * dmax,
+                        d_chart, 0.05, unit="mm",
+                        note="" if abs(d_chart / (1000 * dmax) - 1) <= 0.05 else
+                        "ours is the bilinear root (Eq. 2.15) at the drop; the thesis reads Table 2.6 off polynomial "
+                        "trend lines ('Poly.' in the legend of Figs. 2.4/2.5), which the text does not give"))
+        rows.append(row("Figs. 2.4/2.5", f"m_e read at the {test} drop (v0={v0:g}, L={L:g})", me_t,
+                        root.outputs["m_e"], 0.05, unit="kg",
+                        note="" if abs(root.outputs["m_e"] / me_t - 1) <= 0.05 else "follows from the deflection row"))
     summary["table_2_6"] = t26
     t27 = {}
     for test, (v0, ay, n_t) in TABLE_2_7.items():

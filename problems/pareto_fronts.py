@@ -223,10 +223,9 @@ def _passive(out: Path, quick: bool, rows, figures, summary):
                 note="" if gap_c <= 1e-3 else "design off the front"),
             row("Table 5.2", f"distance of design {full} (sdof_landing) from the front, range-scaled", 0.0, gap_d, 1e-3, absolute=True,
                 note="" if gap_d <= 1e-3 else "design off the front"),
-            row("Table 5.4", f"MREA design {mrea} peak acceleration minus passive front at 200 mm", None,
-                pt_g[1] - a_front_S, 0.0, unit="g",
-                note="the thesis gives no number; its argument is that the MREA beats the passive EA"),
         ]
+        # The MREA-minus-front gap has no thesis number (its argument is that the MREA beats the
+        # passive EA), so it is reported in the summary ("mrea_minus_front_g") and text, not as a row.
         fronts[f"passive EA, {gear} gear (k = {k:.0f} N/m)"] = fr
         markers[f"{opt} (min. accel., zeta = {c.x['zeta']:.3f})"] = pt_c
         markers[f"{full} (full stroke, zeta = {d.x['zeta']:.3f})"] = pt_d

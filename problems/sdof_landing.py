@@ -553,8 +553,8 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
                         note="" if r.success else r.message))
         summary[f"design_{d}"] = r.to_dict()["best"]
         err = integrate_check({**base, **over}, r.x["Bi_c"], r.x["Bi_r"], r.x["t_c"])
-        rows.append(row("check", f"analytic vs CVODES x̄ (design {d}, both strokes)", 0.0, err, 1e-7, absolute=True,
-                        note="" if err <= 1e-7 else "analytic response disagrees with time integration"))
+        # a self-check, not a thesis number: kept in the summary (the tests assert it)
+        summary.setdefault("checks", {})[f"analytic vs CVODES max |x̄ error|, design {d}"] = err
 
     # Figs. 5.8/5.9 from one sweep per design
     v0s = [3.0, 3.5, 4.0, 4.5]
@@ -569,12 +569,9 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
                                 note="" if abs(lines[v]["Bi_c"][0] - a) <= 2e-3 * abs(a) else "fit differs"))
                 rows.append(row("Fig. 5.8", f"intercept of Bi_c(L) at v0 = {v}", b, lines[v]["Bi_c"][1], 2e-3,
                                 note="" if abs(lines[v]["Bi_c"][1] - b) <= 2e-3 * abs(b) else "fit differs"))
-        for v in v0s:
-            rows.append(row(f"check (Fig. {fig_name[-3:].replace('_', '.')})",
-                            f"implicit sensitivity dBi_c/dL vs slope fitted to the sweep, {d} v0={v}",
-                            lines[v]["Bi_c"][0], lines[v]["dBi_c/dL"], 1e-6,
-                            note="" if abs(lines[v]["dBi_c/dL"] - lines[v]["Bi_c"][0]) <= 1e-6 * abs(lines[v]["Bi_c"][0])
-                            else "implicit sensitivity differs from the chart slope"))
+        for v in v0s:  # self-check of the implicit sensitivities against the chart's fitted slope
+            summary.setdefault("checks", {})[f"{fig_name}: dBi_c/dL implicit - fitted slope, {d} v0={v}"] = \
+                lines[v]["dBi_c/dL"] - lines[v]["Bi_c"][0]
         fig, ax = new_figure(1, 2, size=(10, 4))
         sw.plot("Bi_c", x="L", by="v0", ax=ax[0])
         sw.plot("Bi_r", x="L", by="v0", ax=ax[1])

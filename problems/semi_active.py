@@ -204,21 +204,18 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
         fit = np.polyval(THESIS[eq], v0s)
         band = (vv >= 3.5 - 1e-9) & ok
         err = float(np.max(np.abs(Ic[band] - fit[band]))) if band.any() else float("nan")
-        failed = [float(v) for v in vv[~ok]]
         # failed points: saturated (above I_sat) or field-off (Bi_c <= 0: I = 0), from the inverse model
         reasons = {float(v): inverse_model(float(v), d)["I_c_status"] for v in vv[~ok]}
         summary[f"currents_{d}"] = {"v0": vv.tolist(), "I_c": Ic.tolist(), "I_r": Ir.tolist(), "success": ok.tolist(),
                                     "failed": reasons, "dI_c/dv0": sw.column("dI_c/dv0").tolist()}
         v_worst = float(vv[band][np.argmax(np.abs(Ic[band] - fit[band]))]) if band.any() else float("nan")
-        rows.append(row(f"Eq. ({eq[3:].replace('_', '.')})", f"{d}: max |I_c - fit| over 3.5-4.5 m/s (solved points)",
+        rows.append(row(f"Fig. 6.4 / Eq. ({eq[3:].replace('_', '.')})",
+                        f"{d}: max |I_c - fit| over 3.5-4.5 m/s (solved points)",
                         0.0, err, 0.1, unit="A", absolute=True,
                         note="" if err <= 0.1 else
                         f"largest gap at v0 = {v_worst:.2f} m/s; the thesis fit passes through 2.187 A at 4.5 m/s "
                         "(Table 6.1), where its own Bi_c° needs more force than the FEMM fit gives at the 2.6 A "
                         "plateau: a quadratic through that end point bends away from the inverse model"))
-        if failed:
-            rows.append(row(f"Eq. ({eq[3:].replace('_', '.')})", f"{d}: sink rates beyond capability / field-off",
-                            None, None, 0.0, note="; ".join(f"{v:.2f} m/s: {s}" for v, s in reasons.items())))
         Ir_ok = Ir[ok]
         rows.append(row(f"Eq. ({eq_r[3:].replace('_', '.')})", f"{d}: rebound current (constant over v0)", THESIS[eq_r],
                         float(np.mean(Ir_ok)), 0.1, unit="A", absolute=True,

@@ -30,6 +30,7 @@ METHODS = ("sqp", "ipopt", "slsqp")
 FEAS_TOL = 1e-6  # max scaled constraint violation for an answer to count as feasible
 KKT_TOL = 1e-6  # scaled Lagrangian-gradient norm accepted as converged after a benign stop
 _BENIGN_STOPS = {"Search_Direction_Becomes_Too_Small", "Solved_To_Acceptable_Level"}
+_FRESH_CAP = 512  # sqp solves per solver object before it is rebuilt (see _call_fresh)
 
 
 @dataclass
@@ -457,9 +458,15 @@ class CompiledProblem:
         t0 = time.perf_counter()
         sink = io.StringIO()
         with contextlib.redirect_stdout(sink) if not verbose else contextlib.nullcontext():
-            sol = solver.call(dict(self._constant_args(pnlp, zl, zu, lbg, ubg), x0=ca.DM(z0)))
+            if method == "sqp":
+                key = (method, objective, epsilon, history, verbose, tuple(sorted((options or {}).items())))
+                sol, stats = self._call_fresh(key, solver, {"x0": z0, "p": pnlp, "lbx": zl, "ubx": zu,
+                                                            "lbg": lbg, "ubg": ubg})
+            else:
+                sol = solver.call(dict(self._constant_args(pnlp, zl, zu, lbg, ubg), x0=ca.DM(z0)))
+                stats = None
         wall = time.perf_counter() - t0
-        stats = solver.stats()
+        stats = solver.stats() if stats is None else stats
         zl_, zu_ = self.z_bounds()
         # Bounds are hard for the user: a failed QP can leave sqpmethod outside them.
         z = np.clip(np.asarray(sol["x"], float).ravel(), zl_, zu_)
@@ -477,6 +484,42 @@ class CompiledProblem:
         if rec is not None:
             raw.history = self._history_rows(rec.records, pvec, fscale, objective)
         return raw
+
+    def _call_fresh(self, key, solver, args: dict) -> tuple[dict, dict]:
+        """Evaluate ``solver`` in a memory no solve has used; returns (outputs, stats).
+
+        qpOASES hot-starts every QP from the working set the previous call left in the solver's
+        memory, so an sqpmethod answer would depend on which solves ran before it -- on the
+        order of starts, the executor, and where a study was resumed. Each call gets its own
+        FunctionBuffer (a newly allocated memory, ~2 KB); the buffers are kept (a released
+        memory would be reused dirty) and the solver is rebuilt after ``_FRESH_CAP`` calls.
+        """
+        held = self.__dict__.setdefault("_fresh_buffers", {}).setdefault(key, [])
+        layouts = self.__dict__.setdefault("_buffer_layouts", {})
+        if key not in layouts:
+            layouts[key] = ([(n, solver.nnz_in(i), float(solver.default_in(i))) for i, n in enumerate(solver.name_in())],
+                            [(n, solver.nnz_out(i)) for i, n in enumerate(solver.name_out())])
+        lay_in, lay_out = layouts[key]
+        buf, run = solver.buffer()
+        ins = []
+        for i, (name, n, default) in enumerate(lay_in):
+            value = args.get(name)
+            arr = np.full(n, default) if value is None else np.asarray(value, float).ravel()
+            arr = np.ascontiguousarray(np.broadcast_to(arr, (n,)) if arr.size == 1 and n != 1 else arr, float)
+            buf.set_arg(i, memoryview(arr))
+            ins.append(arr)
+        outs = {}
+        for i, (name, n) in enumerate(lay_out):
+            outs[name] = np.zeros(n)
+            buf.set_res(i, memoryview(outs[name]))
+        run()
+        stats = buf.stats()
+        held.append((buf, run, ins, outs))  # keep the memory checked out (and the arrays it points to)
+        if len(held) >= _FRESH_CAP:
+            self._solvers.pop(key, None)
+            self.__dict__["_fresh_buffers"].pop(key, None)
+        outs["f"] = float(outs["f"][0]) if outs["f"].size else float("nan")
+        return outs, stats
 
     def _constant_args(self, pnlp, zl, zu, lbg, ubg) -> dict:
         """Solver inputs other than x0 as DMs, converted once and reused while they repeat

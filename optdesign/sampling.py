@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.stats import qmc
 
 from .errors import InputError
 
@@ -14,6 +13,8 @@ def unit_sample(n: int, d: int, sampler: str = "lhs", seed=0) -> np.ndarray:
     if int(n) != n or n < 1:
         raise InputError(f"number of points must be a positive integer, got {n!r}")
     n = int(n)
+    from scipy.stats import qmc  # imported here: scipy.stats takes ~1 s, paid by every spawned worker
+
     rng = np.random.default_rng(seed)
     if sampler == "lhs":
         return qmc.LatinHypercube(d=d, seed=rng).random(n)

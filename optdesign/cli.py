@@ -17,6 +17,7 @@ import numpy as np
 from . import registry
 from .errors import InputError
 from .result import jsonable, write_json
+from .study import StudyInterrupted
 
 EXIT_BAD_INPUT = 2
 
@@ -344,6 +345,9 @@ def main(argv=None) -> int:
     except InputError as exc:
         print(f"optdesign: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except StudyInterrupted as exc:
+        print(f"optdesign: {exc.message}", file=sys.stderr)
+        return 130
     except KeyboardInterrupt:
         store = getattr(args, "store", None)
         hint = f"; completed work is in {store}: rerun with --resume to continue" if store else ""

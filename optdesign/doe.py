@@ -17,11 +17,9 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import casadi as ca
 import numpy as np
-import pydoe
 
 from .errors import InputError
 from .result import jsonable
@@ -40,6 +38,15 @@ KINDS = {
     "sobol": ("sobol", "[0,1]"),
 }
 LHS_CRITERIA = (None, "center", "maximin", "centermaximin", "correlation")
+
+
+def _pydoe():
+    """pydoe, imported on first use: importing it costs about 1.2 s (it pulls in scipy.stats and
+    its sensitivity-analysis tools), which every ``import optdesign``, CLI call and spawned
+    worker would otherwise pay."""
+    import pydoe
+
+    return pydoe
 
 
 def _int(value, what: str, minimum: int) -> int:
@@ -66,7 +73,7 @@ def box_behnken(k: int, center: int | None = None) -> np.ndarray:
     k = _int(k, "number of factors k", 3)
     if center is not None:
         center = _int(center, "number of centre runs", 0)
-    return np.asarray(pydoe.bbdesign(k, center=center), float)
+    return np.asarray(_pydoe().bbdesign(k, center=center), float)
 
 
 def central_composite(k: int, center=(4, 4), alpha: str = "orthogonal", face: str = "circumscribed") -> np.ndarray:
@@ -96,7 +103,7 @@ def central_composite(k: int, center=(4, 4), alpha: str = "orthogonal", face: st
     if len(c) != 2:
         raise InputError(f"center must be an int or a pair (factorial, axial), got {center!r}")
     c = tuple(_int(v, "number of centre runs", 0) for v in c)
-    return np.asarray(pydoe.ccdesign(k, center=c, alpha=alphas[alpha], face=faces[face]), float)
+    return np.asarray(_pydoe().ccdesign(k, center=c, alpha=alphas[alpha], face=faces[face]), float)
 
 
 def full_factorial(levels, k: int | None = None) -> np.ndarray:
@@ -115,7 +122,7 @@ def full_factorial(levels, k: int | None = None) -> np.ndarray:
         raise InputError(f"levels must be a list of level counts, got {levels!r}") from None
     if not levels:
         raise InputError("levels is empty; give one level count per factor")
-    L = np.asarray(pydoe.fullfact(levels), float)
+    L = np.asarray(_pydoe().fullfact(levels), float)
     span = np.array([max(v - 1, 1) for v in levels], float)
     return np.where(np.array(levels) > 1, -1.0 + 2.0 * L / span, 0.0)
 
@@ -197,7 +204,7 @@ def fractional_factorial(generator: str | None = None, *, resolution: int | None
         if not isinstance(generator, str) or not generator.strip():
             raise InputError(f"generator must be a string like 'a b c abc', got {generator!r}")
         try:
-            return np.asarray(pydoe.fracfact(generator), float)
+            return np.asarray(_pydoe().fracfact(generator), float)
         except (ValueError, IndexError) as exc:
             raise InputError(f"bad generator {generator!r}: {exc}; use letters for base factors and "
                              "products like 'ab' for generated ones, e.g. 'a b c abc'") from None
@@ -209,7 +216,7 @@ def fractional_factorial(generator: str | None = None, *, resolution: int | None
         raise InputError(f"unknown method {method!r}; choose 'pydoe' or 'search'")
     if method == "pydoe":
         try:
-            H = np.asarray(pydoe.fracfact_by_res(k, res), float)
+            H = np.asarray(_pydoe().fracfact_by_res(k, res), float)
             if H.shape[1] == k and _resolution_of(H) >= res:
                 return H
         except ValueError:
@@ -218,7 +225,7 @@ def fractional_factorial(generator: str | None = None, *, resolution: int | None
     if gen is None:
         raise InputError(f"no two-level design with {k} factors at resolution >= {res} was found; "
                          "lower the resolution or use fewer factors")
-    H = np.asarray(pydoe.fracfact(gen), float)
+    H = np.asarray(_pydoe().fracfact(gen), float)
     if _resolution_of(H) < res:  # cannot happen by construction; keep the promise checked
         raise InputError(f"internal generator search returned resolution {_resolution_of(H)} < {res}")
     return H
@@ -232,7 +239,7 @@ def plackett_burman(k: int) -> np.ndarray:
     runs = the next multiple of 4 above k."""
     k = _int(k, "number of factors k", 1)
     try:
-        return np.asarray(pydoe.pbdesign(k), float)
+        return np.asarray(_pydoe().pbdesign(k), float)
     except ValueError as exc:
         raise InputError(f"no Plackett-Burman design for k={k}: {exc}") from None
 
@@ -251,7 +258,7 @@ def latin_hypercube(k: int, n: int, seed=0, criterion: str | None = None, iterat
         raise InputError(f"unknown criterion {criterion!r}; choose one of {LHS_CRITERIA}")
     if criterion is None:
         return unit_sample(n, k, "lhs", seed)
-    return np.asarray(pydoe.lhs(k, samples=n, criterion=criterion, iterations=iterations,
+    return np.asarray(_pydoe().lhs(k, samples=n, criterion=criterion, iterations=iterations,
                                 seed=np.random.default_rng(seed)), float)
 
 

@@ -19,7 +19,14 @@ from .result import write_json
 
 #: name -> (module, chapter heading); order is the report's order
 REPRODUCTIONS: dict[str, tuple[str, str]] = {
+    "drop-test": ("problems.drop_test", "Chapter 2 - drop test of the conventional skid gear"),
     "crosstube-sea": ("problems.crosstube_sea", "Chapter 3 - crosstube sizing on the Box-Behnken surrogate"),
+    "crosstube-pipeline": ("problems.crosstube_pipeline",
+                           "Chapter 3 - surrogate pipeline on the calibrated reduced-order crosstube simulator"),
+    "mrea-bifold": ("problems.mrea_bifold", "Chapter 4 - bi-fold MR energy absorber"),
+    "sdof-landing": ("problems.sdof_landing", "Chapter 5 - SDOF landing model and optimum Bingham numbers"),
+    "semi-active": ("problems.semi_active", "Chapter 6 - semi-active control of the MREA landing gear"),
+    "pareto-fronts": ("problems.pareto_fronts", "Multi-objective fronts (Chapters 3-5)"),
 }
 
 COLUMNS = ["source", "quantity", "thesis", "ours", "rel_error", "tolerance", "status", "note"]

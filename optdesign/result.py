@@ -5,8 +5,6 @@ import json
 import math
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
-
 import numpy as np
 
 from .history import History

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import csv
 import itertools
-import json
 import math
 import warnings
 from dataclasses import dataclass
@@ -27,7 +26,8 @@ from typing import Any, Sequence
 
 import casadi as ca
 import numpy as np
-from scipy import linalg, stats
+# scipy.linalg and scipy.stats are imported where they are used: together they cost about 1 s of
+# every `import optdesign` (each CLI call and each spawned worker).
 
 from .errors import InputError
 from .result import jsonable, write_json
@@ -192,6 +192,8 @@ class _OLS:
 
 
 def _ols(F: np.ndarray, y: np.ndarray, labels: Sequence[str], intercept: bool) -> _OLS:
+    from scipy import linalg
+
     n, p = F.shape
     norms = np.linalg.norm(F, axis=0)
     Fs = F / np.where(norms == 0, 1.0, norms)
@@ -256,6 +258,8 @@ class ResponseSurface:
 
     def __init__(self, X, y, terms, names, response="y", model="custom", select=None, alpha=0.05,
                  selection=None, dropped_rows=()):
+        from scipy import stats
+
         self.X = np.asarray(X, float)
         self.y = np.asarray(y, float)
         self.names = list(names)
@@ -325,6 +329,8 @@ class ResponseSurface:
 
         Returns a dict with ``ss_lack_of_fit, df_lack_of_fit, ss_pure_error, df_pure_error, f, p``.
         """
+        from scipy import stats
+
         groups = self._groups()
         df_pe = sum(len(g) - 1 for g in groups)
         if df_pe == 0:
@@ -640,6 +646,8 @@ def fit(X, y, model="quadratic", names=None, select=None, alpha: float = 0.05, d
 
 
 def _pvalues(X, y, terms, names):
+    from scipy import stats
+
     F = model_matrix(X, terms)
     r = _ols(F, y, [term_name(t, names) for t in terms], (0,) * X.shape[1] in terms)
     if r.df_resid <= 0:

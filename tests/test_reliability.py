@@ -166,10 +166,9 @@ def test_completion_order_and_cut_do_not_change_the_result(tmp_path_factory, cro
     store = tmp_path_factory.mktemp("order") / "s.sqlite"
     kw = dict(starts=30, seed=11, store=store, progress=False)
     if stop < 30:
-        with contextlib.redirect_stderr(io.StringIO()) as err:
-            with pytest.raises(StudyInterrupted) as info:
-                od.multistart(crosstube, executor=InterruptingExecutor(first, stop), **kw)
-        assert info.value.done == stop and "resume=True" in err.getvalue()
+        with pytest.raises(StudyInterrupted) as info:
+            od.multistart(crosstube, executor=InterruptingExecutor(first, stop), **kw)
+        assert info.value.done == stop and "resume=True" in info.value.message
     else:
         od.multistart(crosstube, executor=InterruptingExecutor(first), **kw)
     res = od.multistart(crosstube, executor=InterruptingExecutor(second), resume=True, **kw)

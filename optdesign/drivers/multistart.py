@@ -5,7 +5,7 @@ study (:mod:`optdesign.study`) and ``resume=True`` skips the stored ones. The st
 from the seeded sampler over all ``starts`` at once and every solve is deterministic, so the
 answer is the same whichever executor ran the starts and wherever the study was cut.
 
-Ctrl-C: the driver stops, marks the run interrupted, prints how to resume on stderr and raises
+Ctrl-C: the driver stops, marks the run interrupted and raises
 :class:`optdesign.study.StudyInterrupted` (a ``KeyboardInterrupt``); the starts stored so far
 are kept.
 """
@@ -270,8 +270,7 @@ def _run_starts(cp, points, pvec, method, idx, ex, study, progress):
         stop = StudyInterrupted(None if study is None else str(study.path), done, n, "start")
         if study is not None:
             study.interrupted(stop.message)
-        print(f"optdesign: {stop.message}", file=sys.stderr)
-        raise stop from None
+        raise stop from None  # its message says how to resume; the CLI prints it
     except Exception as exc:
         if study is not None:
             study.interrupted(f"{type(exc).__name__}: {exc}")

@@ -2,7 +2,9 @@
 
 Each reproducible problem module exposes ``reproduce(out_dir, quick=False) -> dict`` with keys
 ``rows`` (made with :func:`row`), ``summary`` (JSON-ready, written to
-``out_dir/summary.json``) and optionally ``figures`` (paths) and ``section`` (the chapter title).
+``out_dir/summary.json``) and optionally ``figures`` (paths), ``text`` (markdown) and
+``tables`` (``(title, header, rows)`` triples rendered as markdown tables, e.g. the start points
+and distinct optima of a multistart study).
 :func:`reproduce_all` runs them and writes ``REPORT.md`` and ``reproduction.csv``.
 """
 from __future__ import annotations
@@ -62,6 +64,14 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def markdown_table(header, rows) -> str:
+    """A markdown table; floats are printed with 6 significant digits."""
+    out = ["| " + " | ".join(map(str, header)) + " |", "|" + "---|" * len(header)]
+    for r in rows:
+        out.append("| " + " | ".join(_fmt(v) if isinstance(v, float) else str(v) for v in r) + " |")
+    return "\n".join(out)
+
+
 def write_csv(rows: list[dict], path: Path) -> Path:
     with path.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=COLUMNS, extrasaction="ignore")
@@ -117,6 +127,8 @@ def _write_markdown(path: Path, sections, rows, wall) -> None:
         lines += [f"## {heading}", "", f"Problem `{name}`, {t:.1f} s. Files in `{name}/`.", ""]
         if res.get("text"):
             lines += [res["text"], ""]
+        for title, header, body in res.get("tables", []):
+            lines += [f"**{title}**", "", markdown_table(header, body), ""]
         lines += ["| source | quantity | thesis | optdesign | rel. error | tolerance | status | note |",
                   "|---|---|---|---|---|---|---|---|"]
         for r in res["rows"]:

@@ -116,4 +116,12 @@ def reproduce(out_dir, quick: bool = False) -> dict:
             f"multistart (seed 0) finds {len(ms.optima)} distinct optimum/optima, and "
             f"{ms.converged_to_best}/{ms.starts} starts reach the best.")
     summary = {"best": best.to_dict(), "table_3_2": starts, "multistart": ms.to_dict(), "thesis": THESIS}
-    return {"rows": rows, "summary": summary, "figures": figures, "text": text}
+    mm = ", ".join
+    tables = [
+        ("Table 3.2: SQP from the printed start points", ["start x0 [mm]", "optimum x [mm]", "SEA [J/kg]", "iterations"],
+         [[mm(f"{v:.1f}" for v in s["x0_mm"]), mm(f"{v:.2f}" for v in s["x_mm"]), s["SEA"], s["nit"]] for s in starts]),
+        (f"Distinct optima of the {ms.starts}-start LHS multistart (seed 0)",
+         ["optimum", "x [mm]", "SEA [J/kg]", "feasible", "starts reaching it"],
+         [[k, mm(f"{1000 * v:.2f}" for v in o.x.values()), o.f, o.feasible, o.count] for k, o in enumerate(ms.optima)]),
+    ]
+    return {"rows": rows, "summary": summary, "figures": figures, "text": text, "tables": tables}

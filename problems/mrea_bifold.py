@@ -449,8 +449,9 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
     best_run = max(study.runs, key=lambda r: (r.ga_best.feasible, r.ga_best.f))  # the best GA, for its plot
     figures += [f for f in best_run.save(out / "ga") if f.suffix == ".png"]
     b, bo = study.best, study.best.outputs
-    rows.append(row("Table 4.5", f"GA+SQP seeds reaching one optimum (of {len(seeds)})", len(seeds),
-                    study.converged_to_best, 0, absolute=True,
+    # a share, so that the quick run (fewer seeds) reports the same quantity
+    rows.append(row("Table 4.5", "share of GA+SQP seeds polished to one optimum", 1.0,
+                    study.converged_to_best / len(seeds), 0, absolute=True,
                     note="" if study.converged_to_best == len(seeds) else "some seeds polished elsewhere"))
     ms = od.multistart(p, starts=thesis_starts(), history=False)
     rows.append(row("Table 4.5", "SQP from the 5 printed GA optima reaching one optimum", 5, ms.converged_to_best,
@@ -578,4 +579,16 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
         "optimum": b.to_dict(), "study": study.to_dict(), "thesis_starts": ms.to_dict(),
         "eq_4_42_fit": {"a": a, "b": bcoef}, "current_for_tau_cap": i_cap, "thesis": THESIS,
     }
-    return {"rows": rows, "summary": summary, "figures": [str(f) for f in figures], "text": text}
+    def mm(x):
+        return ", ".join(f"{1e3 * x[k]:.3g}" for k in ("d", "w", "l", "lc")) + f"; {x['gamma']:.3g}, {x['beta']:.3g}"
+    header = ["start", "x (d, w, l, lc [mm]; gamma, beta)", "D", "polished x", "polished D", "optimum"]
+    tables = [
+        ("Table 4.5: GA runs (one per seed), each polished by SQP",
+         header, [[f"seed {s}", mm(r.ga_best.x), r.ga_best.f, mm(r.best.x), r.best.f,
+                   next((k for k, o in enumerate(study.optima) if i in o.starts), "-")]
+                  for i, (s, r) in enumerate(zip(study.seeds, study.runs))]),
+        ("Table 4.5: SQP from the five GA optima printed in the thesis", header,
+         [[f"printed GA optimum {i + 1}", mm(run.x0), "-", mm(run.x), run.f, ms.optimum_index(i)]
+          for i, run in enumerate(ms.runs)]),
+    ]
+    return {"rows": rows, "summary": summary, "figures": [str(f) for f in figures], "text": text, "tables": tables}

@@ -38,15 +38,17 @@ name, or a problem file at the same path) installed::
 
 then ``optdesign multistart PROBLEM --starts 10000 --executor dask --scheduler tcp://HOST:8786
 --store study.sqlite`` (or ``od.multistart(..., executor="dask", scheduler=...)``). Workers
-with several threads are safe (each thread compiles its own copy), but one thread per process
-scales better because the solves hold the GIL. Dask's nanny starts workers with
-``MALLOC_TRIM_THRESHOLD_=65536``, which slows IPOPT solves by about 45 %; the local cluster
-drops it, and on a real cluster ``export DASK_DISTRIBUTED__NANNY__PRE_SPAWN_ENVIRON='{}'`` (or
+with several threads are safe (each thread compiles its own copy, and a process runs its CasADi
+units one at a time because concurrent CasADi construction segfaults), but only one thread per
+process does useful work on them: give workers ``--nthreads 1`` and start one per core. Dask's
+nanny starts workers with ``MALLOC_TRIM_THRESHOLD_=65536``, which slows IPOPT solves by about
+45 %; the local cluster drops it, and on a real cluster ``export DASK_DISTRIBUTED__NANNY__PRE_SPAWN_ENVIRON='{}'`` (or
 ``dask worker --no-nanny``) does the same. The study store lives with the client: only the
 machine running ``optdesign`` writes to it.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import io
 import logging
@@ -254,15 +256,28 @@ class _UnitError:
             self.exc = RuntimeError(f"{type(exc).__name__}: {exc}")
 
 
+# CasADi's symbolic construction (rebuilding a problem, the jacobians and solver objects that a
+# compiled problem builds lazily on first need) is not thread-safe, even on separate per-thread
+# copies: two threads of one Dask worker doing it at once segfault the worker (about one run in
+# ten with two threads on crosstube-sea). So the units of one process run one at a time; a unit
+# function that touches no CasADi object may set ``thread_safe = True`` to run concurrently (the
+# simulator units do: an external program runs in its own process).
+_UNIT_LOCK = threading.Lock()
+
+
 def _run_chunk(token: str, payload: bytes | None, chunk: list) -> tuple[list, _UnitError | None]:
     """Worker side: run the units of one chunk, stopping at the first exception."""
-    fn = _installed_fn(token, payload)
+    with _UNIT_LOCK:  # unpickling rebuilds and compiles the problem
+        fn = _installed_fn(token, payload)
+    lock = contextlib.nullcontext() if getattr(fn, "thread_safe", False) else _UNIT_LOCK
     out = []
     for index, item in chunk:
         try:
-            out.append((index, fn(item)))
+            with lock:
+                value = fn(item)
         except Exception as exc:
             return out, _UnitError(index, exc)
+        out.append((index, value))
     return out, None
 
 
@@ -367,6 +382,40 @@ class ProcessExecutor(SerialExecutor):
             self._pool = None
 
 
+_START_SCHEDULER = ("start one with 'dask scheduler' (it prints its address, tcp://HOST:8786) and workers with "
+                    "'dask worker tcp://HOST:8786 --nthreads 1', or drop --scheduler and give --workers N for a "
+                    "local cluster")
+
+
+def check_scheduler(address, timeout: float = 3.0) -> None:
+    """Fail fast, with an :class:`InputError`, when nothing listens at a Dask scheduler address.
+
+    A TCP connection attempt (at most ``timeout`` seconds) stands in for the Client's own
+    connect, which retries for its full timeout (10 s or more) before giving up. Addresses
+    of other transports (``inproc://``, ``ucx://``) are left to Dask.
+    """
+    import socket
+
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    if not isinstance(address, str) or not address.strip():
+        raise InputError(f"scheduler address must be a string such as tcp://host:8786, got {address!r}")
+    try:
+        scheme, location = parse_address(address.strip())
+        if scheme not in ("tcp", "tls"):
+            return
+        host, port = parse_host_port(location, default_port=8786)
+    except (ValueError, TypeError) as exc:
+        raise InputError(f"scheduler address {address!r} is malformed ({exc}); give tcp://HOST:PORT, "
+                         "e.g. tcp://127.0.0.1:8786") from None
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as exc:
+        reason = "timed out" if isinstance(exc, TimeoutError) else (exc.strerror or str(exc))
+        raise InputError(f"cannot reach the Dask scheduler at {address!r} ({host}:{port}: {reason}); "
+                         f"{_START_SCHEDULER}") from None
+
+
 class DaskExecutor(SerialExecutor):
     """Runs chunks of units on a Dask cluster: ``scheduler`` address, or a LocalCluster of ``workers``.
 
@@ -386,6 +435,8 @@ class DaskExecutor(SerialExecutor):
         except ImportError:
             raise InputError("executor 'dask' needs the distributed package; "
                              "install it with pip install 'dask[distributed]'") from None
+        if scheduler is not None:
+            check_scheduler(scheduler)
         self.scheduler = scheduler
         self.workers = _check_workers(workers, self.name) if scheduler is None else None
         self.chunksize = chunksize
@@ -401,8 +452,9 @@ class DaskExecutor(SerialExecutor):
                 try:
                     self._client = Client(self.scheduler, timeout="10s")
                 except (OSError, TimeoutError, ValueError) as exc:
-                    raise InputError(f"cannot reach the Dask scheduler at {self.scheduler!r} ({exc}); "
-                                     "check the address (e.g. tcp://host:8786) and that the scheduler runs") from None
+                    # the port answered (check_scheduler) but no Dask scheduler spoke on it
+                    raise InputError(f"cannot connect to a Dask scheduler at {self.scheduler!r} ({exc}); "
+                                     f"{_START_SCHEDULER}") from None
             else:
                 import dask
 

@@ -10,7 +10,10 @@ A simulator is anything callable as ``simulate(x: dict) -> dict``: it takes the 
 :func:`evaluate_points` runs a simulator over many points through an executor
 (:mod:`optdesign.execution`) and returns one :class:`Evaluation` per point. A failed, timed-out or
 non-finite evaluation is never dropped: it is kept with ``ok=False`` and its message, and the caller
-decides (the surrogate driver excludes it from the fit with a warning).
+decides (the surrogate driver excludes it from the fit with a warning). With ``store=`` every
+evaluation is committed to a study (:mod:`optdesign.study`, unit kind ``"evaluation"``: inputs,
+responses, status ``ok``/``error``/``timeout``/``nan``, error message, duration) as it completes, and
+``resume=True`` reads recorded evaluations back instead of running the simulator again.
 """
 from __future__ import annotations
 
@@ -46,10 +49,17 @@ class Evaluation:
     wall_time: float = 0.0
     attempts: int = 1
     round: int = 0
+    status: str = ""     # "ok", "error", "timeout" or "nan" (set from ok/message when left empty)
+    resumed: bool = False  # read back from a study store, not run
+
+    def __post_init__(self):
+        if not self.status:
+            self.status = "ok" if self.ok else ("timeout" if "timed out" in self.message else "error")
 
     def to_dict(self) -> dict:
         return {"index": self.index, "round": self.round, "x": dict(self.x), "responses": dict(self.responses),
-                "ok": self.ok, "message": self.message, "wall_time": self.wall_time, "attempts": self.attempts}
+                "ok": self.ok, "status": self.status, "message": self.message, "wall_time": self.wall_time,
+                "attempts": self.attempts}
 
 
 # -- output parsers ------------------------------------------------------------------------
@@ -220,6 +230,10 @@ def as_simulator(simulator) -> Callable[[dict], dict]:
 class _EvaluationUnit:
     """Runs one point; never raises, so one failure cannot stop a batch (picklable)."""
 
+    # a simulator is user code or an external program, not CasADi construction: the threads of a
+    # Dask worker may run several at once (see optdesign.execution._run_chunk)
+    thread_safe = True
+
     def __init__(self, simulator, responses):
         self.simulator, self.responses = simulator, responses
 
@@ -243,7 +257,7 @@ class _EvaluationUnit:
             bad = [k for k, v in values.items() if not math.isfinite(v)]
             if bad:
                 return Evaluation(index, dict(x), values, False, f"non-finite response(s): {', '.join(bad)}",
-                                  time.perf_counter() - t0, attempts)
+                                  time.perf_counter() - t0, attempts, status="nan")
             return Evaluation(index, dict(x), values, True, "", time.perf_counter() - t0, attempts)
         except Exception as exc:  # the simulator is user code: record whatever it raises
             msg = str(exc) if isinstance(exc, SimulatorError) else f"{type(exc).__name__}: {exc}"
@@ -253,21 +267,74 @@ class _EvaluationUnit:
 
 def evaluate_points(simulator, points: Sequence[dict], responses: Sequence[str] | None = None, executor=None,
                     workers: int | None = None, progress: bool | None = None, start_index: int = 0,
-                    round: int = 0, warn: bool = True) -> list[Evaluation]:
+                    round: int = 0, warn: bool = True, store=None, resume: bool = False,
+                    scheduler: str | None = None, name: str | None = None) -> list[Evaluation]:
     """Run ``simulator`` at every point through an executor; one :class:`Evaluation` per point.
 
     Failures (exceptions, timeouts, missing or non-finite responses) come back with ``ok=False``
     and a message; with ``warn`` a :class:`UserWarning` lists them.
+
+    Parameters
+    ----------
+    simulator : callable or Command
+    points : sequence of dict
+        Design points (variable name -> value); point ``i`` is evaluation ``start_index + i``.
+    responses : sequence of str, optional
+        Responses every run must return (a missing one fails the run).
+    executor, workers, scheduler
+        Where the runs execute (see :mod:`optdesign.execution`).
+    store : str, Path or optdesign.study.Study, optional
+        Record every evaluation (kind ``"evaluation"``) as it completes. A path opens (and
+        closes) a study of driver ``"evaluate"`` for simulator ``name``; an open Study is used
+        as it is (the surrogate driver shares one across its rounds).
+    resume : bool
+        With a path: continue the study in it. Recorded evaluations (failed ones included)
+        are read back instead of run; their inputs must equal this run's points.
+    name : str, optional
+        The simulator's name in the store (default its ``name`` attribute or function name).
+
+    Raises
+    ------
+    StudyInterrupted
+        On Ctrl-C, after the completed evaluations are stored.
     """
+    from .study import Study
+
     simulator = as_simulator(simulator)
-    unit = _EvaluationUnit(simulator, list(responses) if responses else None)
+    if resume and store is None:
+        raise InputError("resume=True (--resume) needs a study file: give store= (--store FILE.sqlite)")
+    responses = list(responses) if responses else None
+    unit = _EvaluationUnit(simulator, responses)
     items = [(start_index + i, dict(p)) for i, p in enumerate(points)]
     out: list[Evaluation | None] = [None] * len(items)
-    ex = get_executor(executor, workers=workers)
-    with progress_bar(len(items), "simulator", progress) as bar:
-        for i, ev in ex.map(unit, items, progress=bar):
-            ev.round = round
-            out[i] = ev
+    ex = get_executor(executor, workers=workers, scheduler=scheduler)
+    study, own_study = None, False
+    try:
+        if isinstance(store, Study):
+            study = store
+        elif store is not None:
+            label = name or getattr(simulator, "name", None) or getattr(simulator, "__name__", None) \
+                or type(simulator).__name__
+            study = Study.open(store, problem=str(label), driver="evaluate", seed=None,
+                               options={"responses": responses}, resume=resume,
+                               executor=getattr(ex, "name", type(ex).__name__), workers=getattr(ex, "workers", None),
+                               total=len(items))
+            own_study = True
+        if study is not None:
+            for i, ev in enumerate(stored_evaluations(study, items)):
+                if ev is not None:
+                    ev.round = round if ev.round is None else ev.round
+                    out[i] = ev
+        _run_evaluations(unit, items, out, ex, study, progress, round)
+        if own_study:
+            study.finish({"evaluations": len(items), "failed": sum(not e.ok for e in out),
+                          "resumed": sum(e.resumed for e in out),
+                          "failed_evaluations": [e.to_dict() for e in out if not e.ok]})
+    finally:
+        if own_study:
+            study.close()
+        if executor is None or isinstance(executor, str):
+            ex.close()
     evals = [e for e in out if e is not None]
     failed = [e for e in evals if not e.ok]
     if failed and warn:
@@ -276,3 +343,66 @@ def evaluate_points(simulator, points: Sequence[dict], responses: Sequence[str] 
         warnings.warn(f"{len(failed)} of {len(evals)} simulator evaluation(s) failed and are excluded from the "
                       f"fit: {lines}{more}", UserWarning, stacklevel=2)
     return evals
+
+
+def record_evaluation(study, ev: Evaluation) -> None:
+    """Commit one evaluation to a study (kind ``"evaluation"``, index ``ev.index``)."""
+    study.record("evaluation", ev.index, {"responses": ev.responses, "attempts": ev.attempts, "round": ev.round},
+                 status=ev.status, error=ev.message or None, duration=ev.wall_time, inputs=ev.x)
+
+
+def stored_evaluations(study, items) -> list[Evaluation | None]:
+    """The recorded evaluation of each ``(index, x)`` item, or None where there is none yet.
+
+    A record whose inputs differ from the item's point is refused: the study was made with
+    other points (another design, or another simulator giving other answers earlier on).
+    """
+    from .study import plain
+
+    records = study.records("evaluation")
+    out = []
+    for index, x in items:
+        rec = records.get(int(index))
+        if rec is None:
+            out.append(None)
+            continue
+        stored = rec["inputs"] or {}
+        if stored != json.loads(json.dumps(plain(x), allow_nan=True)):  # as the store keeps it
+            raise InputError(f"store {str(study.path)!r} holds evaluation {index} at {stored}, but this run asks for "
+                             f"{dict(x)}; the study was made with other points: use a new --store file")
+        payload = rec["payload"] or {}
+        out.append(Evaluation(int(index), dict(x), dict(payload.get("responses") or {}), rec["status"] == "ok",
+                              rec["error"] or "", float(rec["duration"] or 0.0), int(payload.get("attempts", 1)),
+                              payload.get("round"), status=rec["status"], resumed=True))
+    return out
+
+
+def _run_evaluations(unit, items, out, ex, study, progress, round):
+    from .execution import InterruptGuard
+    from .study import StudyInterrupted
+
+    todo = [i for i in range(len(items)) if out[i] is None]
+    done = len(items) - len(todo)
+    try:
+        with InterruptGuard() as guard, progress_bar(len(items), "simulator", progress) as bar:
+            bar.update(done)
+            for j, ev in ex.map(unit, [items[i] for i in todo], progress=bar):
+                guard.check()  # a run killed by Ctrl-C is not a genuine failure: do not record it
+                ev.round = round
+                out[todo[j]] = ev
+                if study is not None:
+                    record_evaluation(study, ev)
+                done += 1
+            guard.check()
+    except KeyboardInterrupt:
+        stop = StudyInterrupted(None if study is None else str(study.path), done, len(items), "evaluation")
+        if study is not None:
+            study.interrupted(stop.message)
+        import sys
+
+        print(f"optdesign: {stop.message}", file=sys.stderr)
+        raise stop from None
+    except Exception as exc:
+        if study is not None:
+            study.interrupted(f"{type(exc).__name__}: {exc}")
+        raise

@@ -377,8 +377,8 @@ class Study:
         if error is not None:
             error = " ".join(str(error).split())  # one line in the table and in CSV
         conn = self._conn
-        conn.execute("BEGIN IMMEDIATE")
         try:
+            conn.execute("BEGIN IMMEDIATE")  # inside the try: a Ctrl-C right after it must roll back
             conn.execute("INSERT OR REPLACE INTO units (kind, idx, run, status, error, duration, inputs, payload, "
                          "recorded) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
                          (kind, int(index), self.run_id, str(status), error,
@@ -387,18 +387,20 @@ class Study:
                 self._write_iterations(kind, index, iterations)
             conn.execute("COMMIT")
         except BaseException:
-            conn.execute("ROLLBACK")
+            if conn.in_transaction:
+                conn.execute("ROLLBACK")
             raise
 
     def record_iterations(self, kind: str, index: int, rows: list[dict]) -> None:
         """Store (replace) the iteration history of one unit, in one transaction."""
         conn = self._conn
-        conn.execute("BEGIN IMMEDIATE")
         try:
+            conn.execute("BEGIN IMMEDIATE")
             self._write_iterations(kind, index, rows)
             conn.execute("COMMIT")
         except BaseException:
-            conn.execute("ROLLBACK")
+            if conn.in_transaction:
+                conn.execute("ROLLBACK")
             raise
 
     def _write_iterations(self, kind, index, rows):
@@ -409,6 +411,8 @@ class Study:
     def _end_run(self, status: str, message: str | None = None, summary=None) -> None:
         if self._conn is None:
             return
+        if self._conn.in_transaction:  # a unit cut mid-write must not swallow the status update
+            self._conn.execute("ROLLBACK")
         self._conn.execute("UPDATE runs SET finished=?, status=?, message=?, summary=coalesce(?, summary) WHERE id=?",
                            (time.time(), status, message, _dumps(summary), self.run_id))
 

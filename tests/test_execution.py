@@ -202,3 +202,80 @@ def test_dask_at_a_scheduler_address_with_threaded_workers():
                       silence_logs=logging.ERROR) as cluster:
         remote = od.multistart(problem, starts=16, seed=3, history=False, scheduler=cluster.scheduler_address)
     assert [(r.x, r.f, r.status) for r in remote.runs] == [(r.x, r.f, r.status) for r in serial.runs]
+
+
+def _closed_port() -> int:
+    import socket
+
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()  # nothing listens there now
+    return port
+
+
+def test_unreachable_scheduler_fails_fast_with_a_clear_message(tmp_path, capsys):
+    import time
+
+    from optdesign import cli
+
+    address = f"tcp://127.0.0.1:{_closed_port()}"
+    t0 = time.perf_counter()
+    with pytest.raises(od.InputError) as err:
+        execution.get_executor("dask", scheduler=address)
+    assert time.perf_counter() - t0 < 5.0
+    msg = str(err.value)
+    assert address in msg and "dask scheduler" in msg and "dask worker" in msg and "\n" not in msg
+    with pytest.raises(od.InputError, match="malformed"):
+        execution.check_scheduler("tcp://127.0.0.1:notaport")
+    # through the command line: exit 2, one line, nothing stored
+    store = tmp_path / "s.sqlite"
+    t0 = time.perf_counter()
+    code = cli.main(["multistart", "crosstube-sea", "--starts", "4", "--executor", "dask", "--scheduler", address,
+                     "--store", str(store), "--out", str(tmp_path / "out"), "--quiet"])
+    err_text = capsys.readouterr().err
+    assert code == 2 and time.perf_counter() - t0 < 8.0
+    assert err_text.count("\n") == 1 and address in err_text and "Traceback" not in err_text
+    assert not store.exists()
+
+
+class Overlap:
+    """Measures how many threads are inside the unit at once."""
+
+    inside = 0
+    most = 0
+    guard = threading.Lock()
+
+    def __call__(self, x):
+        import time
+
+        with Overlap.guard:
+            Overlap.inside += 1
+            Overlap.most = max(Overlap.most, Overlap.inside)
+        time.sleep(0.02)
+        with Overlap.guard:
+            Overlap.inside -= 1
+        return x
+
+
+class ThreadSafeOverlap(Overlap):
+    thread_safe = True
+
+
+@pytest.mark.parametrize("cls, most", [(Overlap, 1), (ThreadSafeOverlap, 2)])
+def test_threads_of_one_worker_run_casadi_units_one_at_a_time(cls, most):
+    # two threads building CasADi expressions at once segfault (about 1 run in 10 on crosstube-sea),
+    # so the units of one worker process are serialised unless they declare thread_safe
+    payload = execution.dumps(cls())
+    token = f"overlap-{cls.__name__}"
+    Overlap.most = 0
+    results = []
+    threads = [threading.Thread(target=lambda: results.append(execution._run_chunk(token, payload,
+                                                                                    list(enumerate(range(5))))))
+               for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert all(err is None and [v for _, v in out] == list(range(5)) for out, err in results)
+    assert Overlap.most == most

@@ -1,7 +1,7 @@
 """Reliability: studies survive SIGKILL and Ctrl-C, executors agree, failures are recorded, not fatal.
 
-Simulator failures are exercised against ``optdesign.simulators`` (its ``evaluate_points`` has no
-``store=`` yet, so the test records its evaluations through the study API the drivers use).
+Simulator failures are exercised against ``optdesign.simulators`` and recorded through the study
+API the drivers use (``evaluate_points(..., store=)`` itself is tested in test_simulators.py).
 """
 import contextlib
 import io

@@ -119,3 +119,81 @@ def test_parsers():
         parse_json("no json here")
     with pytest.raises(od.SimulatorError):
         parse_key_value("nothing useful")
+
+
+# -- study store and resume ----------------------------------------------------------------
+class Counting:
+    """A simulator that counts its calls and fails on purpose at some points."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def __call__(self, x):
+        self.calls += 1
+        if x["a"] == 2.0:
+            raise RuntimeError("mesh distortion")
+        if x["a"] == 3.0:
+            return {"y": float("nan")}
+        return {"y": x["a"] ** 2}
+
+
+def test_evaluations_are_stored_as_they_complete_and_resumed_without_calls(tmp_path):
+    from optdesign.study import Study
+
+    store = tmp_path / "doe.sqlite"
+    pts = [{"a": float(a)} for a in range(6)]
+    sim = Counting()
+    with pytest.warns(UserWarning, match="2 of 6"):
+        first = evaluate_points(sim, pts, responses=["y"], store=store, name="counting")
+    assert sim.calls == 6 and not any(e.resumed for e in first)
+    assert [e.status for e in first] == ["ok", "ok", "error", "nan", "ok", "ok"]
+    with Study.open(store, problem="counting", driver="evaluate", options={"responses": ["y"]}, resume=True) as st:
+        recs = st.records("evaluation")
+    assert sorted(recs) == list(range(6))
+    assert recs[2]["status"] == "error" and "RuntimeError: mesh distortion" in recs[2]["error"]
+    assert recs[3]["status"] == "nan" and "non-finite" in recs[3]["error"]
+    assert recs[4]["inputs"] == {"a": 4.0} and recs[4]["payload"]["responses"] == {"y": 16.0}
+    assert all(r["duration"] is not None and r["duration"] >= 0 for r in recs.values())
+    # resumed: no new calls, the same evaluations (failures and their messages included)
+    sim2 = Counting()
+    with pytest.warns(UserWarning, match="2 of 6"):
+        again = evaluate_points(sim2, pts, responses=["y"], store=store, name="counting", resume=True)
+    assert sim2.calls == 0 and all(e.resumed for e in again)
+    def key(e):  # NaN responses compare by their JSON text
+        return e.index, e.x, json.dumps(e.responses), e.ok, e.status, e.message, e.round
+
+    assert [key(e) for e in again] == [key(e) for e in first]
+    # more points on resume: only the new ones run
+    more = pts + [{"a": 6.0}, {"a": 7.0}]
+    with pytest.warns(UserWarning):
+        grown = evaluate_points(sim2, more, responses=["y"], store=store, name="counting", resume=True)
+    assert sim2.calls == 2 and [e.resumed for e in grown] == [True] * 6 + [False] * 2
+    with pytest.raises(od.InputError, match="--resume"):
+        evaluate_points(sim2, pts, responses=["y"], store=store, name="counting")
+    with pytest.raises(od.InputError, match="other points"):
+        evaluate_points(sim2, [{"a": 0.5}], responses=["y"], store=store, name="counting", resume=True)
+    with pytest.raises(od.InputError, match="needs a study file"):
+        evaluate_points(sim2, pts, resume=True)
+
+
+def test_interrupted_evaluations_keep_the_finished_ones(tmp_path, capsys):
+    store = tmp_path / "cut.sqlite"
+
+    def stops_at_3(x):
+        if x["a"] == 3.0:
+            raise KeyboardInterrupt  # what Ctrl-C does inside a Python simulator
+        return {"y": x["a"]}
+
+    pts = [{"a": float(a)} for a in range(5)]
+    with pytest.raises(od.StudyInterrupted) as cut:
+        evaluate_points(stops_at_3, pts, store=store, name="sim")
+    assert cut.value.done == 3 and "--resume" in capsys.readouterr().err
+    calls = []
+
+    def square(x):
+        calls.append(x["a"])
+        return {"y": x["a"] ** 2}
+
+    evs = evaluate_points(square, pts, store=store, name="sim", resume=True)
+    assert calls == [3.0, 4.0] and [e.resumed for e in evs] == [True, True, True, False, False]
+    assert [e.responses["y"] for e in evs] == [0.0, 1.0, 2.0, 9.0, 16.0] and all(e.ok for e in evs)

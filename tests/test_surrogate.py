@@ -123,3 +123,53 @@ def test_crosstube_pipeline_acceptance():
     x_mm = np.array([1000 * res.best.x[k] for k in ("x1", "x2", "x3", "x4")])
     assert np.linalg.norm(x_mm - np.array([37.6, 2.0, 30.0, 2.0])) < 2.0
     assert sim["SEA"] == pytest.approx(943.1, rel=0.03)
+
+
+def test_store_records_every_evaluation_and_resume_makes_no_new_calls(tmp_path):
+    calls = []
+
+    def sim(x):  # the refinement case: several rounds, and one failing run
+        calls.append(dict(x))
+        a, b, c = x["a"], x["b"], x["c"]
+        if a == 1.0 and b == 1.0:
+            raise RuntimeError("solver diverged")
+        return {"f": np.exp(3 * a) - 4 * a + (b - 0.2) ** 4 + np.cosh(2 * (c - 0.7)), "g": a + b}
+
+    store = tmp_path / "surrogate.sqlite"
+    with pytest.warns(UserWarning, match="solver diverged"):
+        first = od.surrogate_optimize(SPEC3, sim, tolerance=1e-3, seed=0, store=store)
+    n = len(calls)
+    assert first.verified and len(first.rounds) > 1 and n == len(first.evaluations) and first.resumed == 0
+    with _records(store) as recs:
+        assert sorted(recs) == list(range(n))
+        failed = [r for r in recs.values() if r["status"] != "ok"]
+        assert len(failed) == 1 and "RuntimeError: solver diverged" in failed[0]["error"]
+        assert all(r["duration"] is not None for r in recs.values())
+    with pytest.warns(UserWarning, match="solver diverged"):
+        again = od.surrogate_optimize(SPEC3, sim, tolerance=1e-3, seed=0, store=store, resume=True)
+    assert len(calls) == n                                  # zero new simulator calls
+    assert again.resumed == n and again.best.x == first.best.x and again.best.f == first.best.f
+    assert [r["x"] for r in again.rounds] == [r["x"] for r in first.rounds]
+    assert again.to_dict()["resumed"] == n and len(again.to_dict()["failed_evaluations"]) == 1
+    with pytest.raises(od.InputError, match="seed"):
+        od.surrogate_optimize(SPEC3, sim, tolerance=1e-3, seed=1, store=store, resume=True)
+    with pytest.raises(od.InputError, match="needs a study file"):
+        od.surrogate_optimize(SPEC3, sim, resume=True)
+
+
+class _records:
+    """The evaluation records of a store, read without opening a run."""
+
+    def __init__(self, store):
+        self.store = store
+
+    def __enter__(self):
+        import json
+        import sqlite3
+
+        self.conn = sqlite3.connect(f"{self.store.resolve().as_uri()}?mode=ro", uri=True)
+        rows = self.conn.execute("SELECT idx, status, error, duration FROM units WHERE kind='evaluation'")
+        return {i: {"status": s, "error": e, "duration": d} for i, s, e, d in rows}
+
+    def __exit__(self, *exc):
+        self.conn.close()

@@ -168,6 +168,8 @@ class SurrogateResult:
         The last round's surrogate Problem.
     round_surfaces : list of dict
         The surfaces of every round (``round_surfaces[0]`` is the global first-design fit).
+    resumed : int
+        Evaluations read back from the study store instead of run (``store=``, ``resume=True``).
     """
 
     spec: SurrogateSpec
@@ -183,6 +185,7 @@ class SurrogateResult:
     wall_time: float
     message: str
     round_surfaces: list = field(default_factory=list)
+    resumed: int = 0
 
     @property
     def x(self) -> dict:
@@ -205,6 +208,7 @@ class SurrogateResult:
             "verified": self.verified, "message": self.message, "surrogate": self.surrogate,
             "simulator": self.simulator, "rounds": self.rounds, "evaluations": len(self.evaluations),
             "failed_evaluations": [e.to_dict() for e in self.failures], "wall_time": self.wall_time,
+            "resumed": self.resumed,
             "surfaces": {k: {"terms": s.term_names, "coefficients": s.coefficients, "equation": s.equation()}
                          for k, s in self.surfaces.items()},
         })
@@ -273,7 +277,8 @@ class SurrogateResult:
         obj = self.spec.objective
         xs = ", ".join(f"{k}={v:.6g}" for k, v in self.best.x.items())
         lines = [f"surrogate optimisation of {self.spec.name!r}: {len(self.rounds)} round(s), "
-                 f"{len(self.evaluations)} simulator runs ({len(self.failures)} failed), "
+                 f"{len(self.evaluations)} simulator runs ({len(self.failures)} failed"
+                 + (f", {self.resumed} read from the store" if self.resumed else "") + "), "
                  f"{'verified' if self.verified else 'NOT verified'}",
                  f"  x* = ({xs})",
                  f"  {obj}: surrogate {self.surrogate.get(obj, float('nan')):.6g}, "
@@ -351,7 +356,7 @@ def surrogate_optimize(spec, simulator, *, design="bbd", design_options: dict | 
                        max_rounds: int = 6, max_evaluations: int | None = 250, trust_radius: float = 0.25,
                        shrink: float = 0.5, refine_design="bbd", refine_options: dict | None = None,
                        executor=None, workers: int | None = None, scheduler: str | None = None,
-                       progress: bool | None = None) -> SurrogateResult:
+                       progress: bool | None = None, store=None, resume: bool = False) -> SurrogateResult:
     """Optimise an expensive simulator through response surfaces, verified and refined.
 
     Parameters
@@ -386,10 +391,23 @@ def surrogate_optimize(spec, simulator, *, design="bbd", design_options: dict | 
         Design kind placed in each trust region (default a Box-Behnken with one centre run).
     executor, workers, scheduler
         Where simulator runs execute (see :mod:`optdesign.execution`).
+    store : str or Path, optional
+        A study database (:mod:`optdesign.study`, driver ``"surrogate"``) that records every
+        simulator evaluation as it completes (kind ``"evaluation"``: inputs, responses, status,
+        error message, duration), failed ones included.
+    resume : bool
+        Continue the study in ``store``: recorded evaluations are read back instead of run, so
+        the rounds replay exactly (same fits, same optimum) and only missing runs call the
+        simulator. ``max_rounds`` and ``max_evaluations`` may be raised on resume.
 
     Returns
     -------
     SurrogateResult
+
+    Raises
+    ------
+    StudyInterrupted
+        On Ctrl-C, after the completed evaluations are stored.
     """
     from .. import doe
     from ..execution import get_executor
@@ -420,15 +438,40 @@ def surrogate_optimize(spec, simulator, *, design="bbd", design_options: dict | 
         raise InputError(f"the first design has {len(d0)} runs but max_evaluations is {max_evaluations}; "
                          "raise the budget or use a smaller design")
 
+    if resume and store is None:
+        raise InputError("resume=True (--resume) needs a study file: give store= (--store FILE.sqlite)")
     own_executor = not (executor is not None and not isinstance(executor, str))
     ex = get_executor(executor, workers=workers, scheduler=scheduler)
+    study = None
+    if store is not None:
+        import hashlib
+
+        from ..study import Study, plain
+
+        if seed is None or isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise InputError(f"a stored study needs an explicit non-negative integer seed, got {seed!r}")
+        # what defines the evaluations (the budget, max_rounds / max_evaluations, may grow on resume)
+        options = {"spec": spec.to_dict(), "first_design": hashlib.sha256(np.ascontiguousarray(
+                       np.asarray(d0.points, float)).tobytes()).hexdigest()[:16], "runs": len(d0),
+                   "model": plain(model), "select": plain(select), "alpha": alpha, "starts": starts, "method": method,
+                   "tolerance": tolerance, "constraint_tolerance": constraint_tolerance,
+                   "trust_radius": trust_radius, "shrink": shrink, "refine_design": plain(refine_design),
+                   "refine_options": plain(refine_options)}
+        try:
+            study = Study.open(store, problem=spec.name, driver="surrogate", seed=int(seed), options=options,
+                               resume=resume, executor=getattr(ex, "name", type(ex).__name__),
+                               workers=getattr(ex, "workers", None))
+        except BaseException:
+            if own_executor and hasattr(ex, "close"):
+                ex.close()
+            raise
     evaluations = []
     rounds: list[dict] = []
     round_surfaces: list[dict] = []
 
     def run(points, round_no):
         evs = evaluate_points(simulator, points, responses=spec.responses, executor=ex, progress=progress,
-                              start_index=len(evaluations), round=round_no, warn=False)
+                              start_index=len(evaluations), round=round_no, warn=False, store=study)
         failed = [e for e in evs if not e.ok]
         if failed:
             lines = "; ".join(f"run {e.index}: {e.message}" for e in failed[:5])
@@ -522,6 +565,12 @@ def surrogate_optimize(spec, simulator, *, design="bbd", design_options: dict | 
             center = xv
         if best is None:
             raise InputError(f"no surrogate could be built: {message}")
+    except BaseException as exc:
+        if study is not None:
+            if not isinstance(exc, KeyboardInterrupt):  # StudyInterrupted has marked the run already
+                study.interrupted(f"{type(exc).__name__}: {exc}")
+            study.close()
+        raise
     finally:
         if own_executor and hasattr(ex, "close"):
             ex.close()
@@ -531,6 +580,14 @@ def surrogate_optimize(spec, simulator, *, design="bbd", design_options: dict | 
     sim_out["rel_error"] = last["rel_error"]
     if not verified and "stopped" not in message and len(rounds) >= max_rounds:
         message += f" (max_rounds={max_rounds} reached)"
-    return SurrogateResult(spec=spec, best=best, verified=verified, simulator=sim_out, surrogate=dict(last["surrogate"]),
-                           rounds=rounds, evaluations=evaluations, surfaces=surfaces, problem=sproblem, design=d0,
-                           wall_time=time.perf_counter() - t0, message=message, round_surfaces=round_surfaces)
+    result = SurrogateResult(spec=spec, best=best, verified=verified, simulator=sim_out,
+                             surrogate=dict(last["surrogate"]), rounds=rounds, evaluations=evaluations,
+                             surfaces=surfaces, problem=sproblem, design=d0, wall_time=time.perf_counter() - t0,
+                             message=message, round_surfaces=round_surfaces,
+                             resumed=sum(bool(getattr(e, "resumed", False)) for e in evaluations))
+    if study is not None:
+        try:
+            study.finish(result.to_dict())
+        finally:
+            study.close()
+    return result

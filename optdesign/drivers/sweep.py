@@ -9,14 +9,22 @@
 
 Both add sensitivity columns ``d<x>/d<p>`` by implicit differentiation (of the root, or of the
 KKT system with the active set).
+
+Units, executors and stores: the grid is split into contiguous chunks (:func:`chunk_ranges`),
+each solved by the engine above in a worker of any executor (serial, process, dask) and, with
+``store=``, committed to a SQLite study (:mod:`optdesign.study`, unit kind ``"sweep"``, one per
+chunk); ``resume=True`` skips the stored chunks. Continuation and retry neighbours chain only
+within a chunk, so the table depends on the grid and the chunking, not on the executor.
 """
 from __future__ import annotations
 
 import contextlib
 import csv
+import hashlib
 import io
 import itertools
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,8 +35,9 @@ import casadi as ca
 
 from ..compiled import compile
 from ..errors import InputError
-from ..execution import progress_bar
+from ..execution import InterruptGuard, get_executor, owns, progress_bar
 from ..result import jsonable, write_json
+from ..study import Study, StudyInterrupted
 from ..sensitivity import kkt_sensitivity_matrix, root_sensitivities_batch
 from .local import result_from_raw
 from .roots import RESIDUAL_TOL, _cache, _check_root_problem, guess_vector, in_bounds, mapped_rootfinder, solve_root
@@ -63,7 +72,9 @@ class SweepResult:
 
     Columns: the parameters, the unknowns, the outputs (and objectives/constraints of an
     optimisation), the sensitivities ``d<x>/d<p>``, ``success`` and, for root problems,
-    ``residual_norm``.
+    ``residual_norm``. ``units`` is the number of chunks the grid was solved in, ``resumed``
+    how many of them were read back from a study store, ``failures`` the units whose solve
+    raised (unit index and message; their points are in the table with ``success`` False).
     """
 
     problem: str
@@ -79,6 +90,9 @@ class SweepResult:
     retried: int = 0
     messages: list = field(default_factory=list)
     timings: dict = field(default_factory=dict)
+    units: int = 1
+    resumed: int = 0
+    failures: list = field(default_factory=list)
 
     @property
     def points(self) -> int:
@@ -128,6 +142,7 @@ class SweepResult:
             "points": self.points, "succeeded": int(self.point_success.sum()), "failed": self.failed,
             "retried": self.retried, "wall_time": self.wall_time, "timings": self.timings,
             "columns": list(self.columns), "messages": self.messages[:20],
+            "units": self.units, "resumed": self.resumed, "failures": self.failures,
         }
         if table or (table is None and self.points <= TABLE_IN_JSON_MAX):
             out["table"] = {k: np.asarray(v).tolist() for k, v in self.columns.items()}
@@ -215,6 +230,8 @@ class SweepResult:
         grid = " x ".join(f"{k}[{len(v)}: {np.min(v):g}..{np.max(v):g}]" for k, v in self.grid.items())
         lines = [f"{self.problem} sweep over {grid}: {self.points - self.failed}/{self.points} points solved "
                  f"in {self.wall_time:.2f} s" + (f" ({self.retried} retried individually)" if self.retried else "")]
+        if self.units > 1 or self.resumed:
+            lines.append(f"  {self.units} unit(s)" + (f", {self.resumed} resumed from the store" if self.resumed else ""))
         ok = self.point_success
         for name in self.variable_columns + self.output_columns[:6]:
             v = self.column(name).astype(float)[ok]
@@ -258,9 +275,97 @@ def _neighbour(index: tuple) -> tuple | None:
     return None
 
 
+MIN_UNIT_POINTS = 16  # auto chunks: whole rows of the first grid key, merged up to at least this many points
+
+
+def chunk_ranges(shape, chunk: int | None = None) -> list[range]:
+    """The units of a sweep: contiguous ranges of the flat grid (first key slowest).
+
+    ``chunk`` points per unit, or (None) whole rows of the first grid key (one value of it each),
+    merged into balanced blocks of at least :data:`MIN_UNIT_POINTS` points. The split depends on
+    the grid shape only, never on the executor or the number of workers.
+    """
+    n = int(np.prod(shape))
+    if chunk is None:
+        rows, row = shape[0], n // shape[0]
+        per = max(1, math.ceil(MIN_UNIT_POINTS / row))
+        per = math.ceil(rows / math.ceil(rows / per))  # balance the blocks
+        size = per * row
+    else:
+        size = int(chunk)
+    return [range(a, min(a + size, n)) for a in range(0, n, size)]
+
+
+class _SweepUnit:
+    """Solves one chunk of grid points (picklable: the executors ship the problem by reference)."""
+
+    def __init__(self, cp, root: bool, settings: dict, progress):
+        self.cp, self.root, self.settings, self.progress = cp, root, settings, progress
+
+    def __call__(self, item):
+        start, P, index_list, X0 = item
+        s = self.settings
+        t0 = time.perf_counter()
+        try:
+            if self.root:
+                out = _sweep_root(self.cp, P, index_list, X0, s["tol"], s["sensitivities"], s["retry"],
+                                  self.progress, s["engine"], offset=start)
+            else:
+                out = _sweep_opt(self.cp, P, index_list, s["method"], s["objective"], s["sensitivities"],
+                                 self.progress, X0, offset=start)
+        except InputError:
+            raise
+        except Exception as exc:  # a failing model evaluation must not end the study
+            msg = " ".join(f"{type(exc).__name__}: {exc}".split())[:500]
+            columns = _failed_columns(self.cp, self.root, len(P), s["sensitivities"])
+            return {"columns": columns, "retried": 0, "messages": [f"points {start}..{start + len(P) - 1}: {msg}"],
+                    "timings": {}, "error": msg, "duration": time.perf_counter() - t0}
+        columns, _, _, _, retried, messages, timings = out
+        return {"columns": columns, "retried": retried, "messages": messages, "timings": timings, "error": None,
+                "duration": time.perf_counter() - t0}
+
+
+def _failed_columns(cp, root: bool, n: int, sensitivities: bool) -> dict:
+    """The columns of ``n`` points that could not be solved (NaN values, success False)."""
+    nan = np.full(n, np.nan)
+    names = list(cp.variable_names)
+    if not root:
+        names += list(cp.objective_names) + list(cp.constraint_names)
+    names += list(cp.output_names)
+    if sensitivities:
+        names += [f"d{xn}/d{pn}" for xn in cp.variable_names for pn in cp.parameter_names]
+    columns = {k: nan.copy() for k in names}
+    if root:
+        columns["residual_norm"] = np.full(n, np.inf)
+    else:
+        columns["nit"] = np.zeros(n, int)
+    columns["success"] = np.zeros(n, bool)
+    return columns
+
+
+def _chunk_payload(part: dict) -> dict:
+    """A solved chunk as the JSON payload of a stored unit (dtypes kept, so a resumed table is identical)."""
+    cols = part["columns"]
+    return {"columns": {k: np.asarray(v).tolist() for k, v in cols.items()},
+            "dtypes": {k: np.asarray(v).dtype.str for k, v in cols.items()},
+            "retried": int(part["retried"]), "messages": list(part["messages"]), "timings": dict(part["timings"]),
+            "error": part.get("error"), "duration": part.get("duration")}
+
+
+def _chunk_from_payload(data: dict) -> dict:
+    cols = {k: np.asarray(v, dtype=np.dtype(data["dtypes"][k])) for k, v in data["columns"].items()}
+    return {"columns": cols, "retried": data.get("retried", 0), "messages": data.get("messages", []),
+            "timings": data.get("timings", {}), "error": data.get("error"), "duration": data.get("duration")}
+
+
+def _digest(array) -> str:
+    return hashlib.sha256(np.ascontiguousarray(array, float).tobytes()).hexdigest()[:16]
+
+
 def sweep(problem, grid: dict, params: dict | None = None, guess=None, method: str = "sqp", objective=0,
           tol: float = RESIDUAL_TOL, sensitivities: bool = True, retry: bool = True, progress: bool | None = None,
-          x0=None, engine: str = "batch", executor=None, workers=None, scheduler=None, store=None) -> SweepResult:
+          x0=None, engine: str = "batch", executor=None, workers=None, scheduler=None, store=None,
+          resume: bool = False, chunk: int | None = None) -> SweepResult:
     """Solve a root or optimisation problem at every point of a parameter grid.
 
     Parameters
@@ -274,15 +379,26 @@ def sweep(problem, grid: dict, params: dict | None = None, guess=None, method: s
         Root problems: start points (one for all, ``guess(params)`` per point, or one row per
         point). Default: the problem's ``metadata["guess"]`` or the centre of the bounds.
     method, objective : optimisation problems: the local method and which objective.
-    x0 : optimisation problems: start of the first point (default the centre of the bounds).
-    executor, workers, scheduler, store : accepted for the command line; a sweep runs in this
-        process (one mapped call, or a continuation chain), so only the serial executor is valid.
+    x0 : optimisation problems: start of the first point of each unit (default the centre of the bounds).
+    executor : {"serial", "process", "dask"}, an executor object, or None (serial)
+        Where the units (chunks of grid points, see ``chunk``) are solved.
+    workers, scheduler : worker processes of ``process`` / a local Dask cluster; a Dask scheduler address.
+    store : str or Path, optional
+        A study database that records every solved unit (kind ``"sweep"``, one per chunk); see
+        :mod:`optdesign.study`.
+    resume : bool
+        Continue the study in ``store``: stored units are not solved again (``resumed`` counts them).
+    chunk : int, optional
+        Grid points per unit, contiguous in grid order. Default: the whole grid when the serial
+        executor runs without a store (one batched Newton call, one unbroken continuation chain);
+        otherwise whole rows of the first grid key merged into blocks of at least
+        :data:`MIN_UNIT_POINTS` points (see :func:`chunk_ranges`).
     tol : root problems: residual tolerance.
     sensitivities : add ``d<x>/d<p>`` columns.
     retry : root problems: retry failed points individually (neighbour guess, least squares).
     engine : {"batch", "rootfinder"}
-        Root problems: ``"batch"`` runs Newton on all points at once (one mapped residual and
-        Jacobian call per iteration, batched linear solves, per-point backtracking);
+        Root problems: ``"batch"`` runs Newton on all points of a unit at once (one mapped
+        residual and Jacobian call per iteration, batched linear solves, per-point backtracking);
         ``"rootfinder"`` makes one call of CasADi's ``newton`` rootfinder mapped over the points.
         Both give the same roots; the batch engine is 5-10x faster on small systems because
         the mapped rootfinder pays a per-point call overhead of about 50 us.
@@ -290,12 +406,30 @@ def sweep(problem, grid: dict, params: dict | None = None, guess=None, method: s
     Returns
     -------
     SweepResult
+        ``units`` is the number of chunks, ``resumed`` how many of them came from the store.
+
+    Notes
+    -----
+    Every unit is solved with the serial engine: a root unit by one batched Newton solve (each
+    point's iterates depend on that point only), an optimisation unit by continuation, each
+    point starting from its solved grid neighbour. Warm starts and the neighbour guesses of
+    root retries chain **only within a unit**: the first point of a unit starts from ``x0`` (or
+    its guess). So the table depends on the grid and the chunking, never on which executor ran
+    the units or where a stored study was cut and resumed; but an optimisation sweep of a
+    problem with several local optima may follow another branch when chunked (in parallel, or
+    with a store) than as one serial chain. Pass the same ``chunk`` to compare runs exactly.
+
+    Raises
+    ------
+    StudyInterrupted
+        On Ctrl-C, after the solved units are stored (a ``KeyboardInterrupt`` subclass).
     """
-    if executor not in (None, "serial") or workers not in (None, 1) or scheduler is not None or store is not None:
-        raise InputError("sweep runs in this process (one mapped rootfinder call, or a warm-started "
-                         "continuation chain); drop --executor/--workers/--scheduler/--store")
     if engine not in ENGINES:
         raise InputError(f"unknown engine {engine!r}; choose one of {', '.join(ENGINES)}")
+    if resume and store is None:
+        raise InputError("resume=True (--resume) needs a study file: give store= (--store FILE.sqlite)")
+    if chunk is not None and (isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1):
+        raise InputError(f"chunk must be a positive number of grid points per unit, got {chunk!r}")
     cp = compile(problem)
     arrays = _grid_arrays(cp, grid)
     base = cp.param_vector(params)
@@ -307,22 +441,119 @@ def sweep(problem, grid: dict, params: dict | None = None, guess=None, method: s
     for a, k in enumerate(keys):
         j = cp.parameter_names.index(k)
         P[:, j] = np.array([arrays[k][idx[a]] for idx in index_list])
-    t0 = time.perf_counter()
-    if cp.kind == "root" or (cp.equation_names and not cp.objective_names):
-        res = _sweep_root(cp, P, index_list, guess, tol, sensitivities, retry, progress, engine)
+    root = cp.kind == "root" or bool(cp.equation_names and not cp.objective_names)
+    if root:
+        _check_root_problem(cp)
+        X0 = _guesses(cp, guess, P)
+        settings = {"tol": tol, "sensitivities": bool(sensitivities), "retry": bool(retry), "engine": engine}
+        var_cols, out_cols = list(cp.variable_names), list(cp.output_names)
     else:
-        res = _sweep_opt(cp, P, index_list, method, objective, sensitivities, progress, x0)
-    columns, var_cols, out_cols, sens_cols, retried, messages, timings = res
-    cols = {k: P[:, cp.parameter_names.index(k)] for k in keys}
-    for k in cp.parameter_names:
-        if k not in cols and params and k in params:
-            cols[k] = P[:, cp.parameter_names.index(k)]
-    cols.update(columns)
-    fixed = {k: float(v) for k, v in cp.params_dict(base).items() if k not in arrays}
-    return SweepResult(problem=cp.name, kind=cp.kind, grid={k: arrays[k] for k in keys}, params=fixed,
-                       columns=cols, parameter_columns=list(keys), variable_columns=var_cols,
-                       output_columns=out_cols, sensitivity_columns=sens_cols,
-                       wall_time=time.perf_counter() - t0, retried=retried, messages=messages, timings=timings)
+        idx_obj = cp._check_objective(objective)
+        start0 = cp.reference_x if x0 is None else cp.x_vector(x0)
+        X0 = np.tile(start0, (n, 1))
+        settings = {"method": method, "objective": idx_obj, "sensitivities": bool(sensitivities)}
+        var_cols, out_cols = list(cp.variable_names), list(cp.objective_names) + list(cp.output_names)
+    sens_cols = [f"d{xn}/d{pn}" for xn in cp.variable_names for pn in cp.parameter_names] if sensitivities else []
+    t0 = time.perf_counter()
+    ex = get_executor(executor, workers=workers, scheduler=scheduler)
+    study = None
+    try:
+        single = chunk is None and store is None and getattr(ex, "name", None) == "serial"
+        ranges = [range(0, n)] if single else chunk_ranges(shape, chunk)
+        if store is not None:
+            options = {"grid": {k: arrays[k].tolist() for k in keys},
+                       "params": {k: v for k, v in cp.params_dict(base).items() if k not in arrays},
+                       "kind": "root" if root else "optimization", "chunk": ranges[0].stop - ranges[0].start,
+                       "units": len(ranges), "sensitivities": bool(sensitivities), "start": _digest(X0)}
+            options.update({k: v for k, v in settings.items() if k not in ("sensitivities", "objective")})
+            if not root:
+                options["objective"] = cp.objective_names[idx_obj]
+            study = Study.open(store, problem=cp, driver="sweep", seed=None, options=options, resume=resume,
+                               executor=getattr(ex, "name", type(ex).__name__), workers=getattr(ex, "workers", None),
+                               total=len(ranges))
+        unit = _SweepUnit(cp, root, settings, progress if single else False)
+        items = [(r.start, P[r.start:r.stop], index_list[r.start:r.stop], X0[r.start:r.stop]) for r in ranges]
+        parts, resumed = _run_units(cp, unit, items, ex, study, False if single else progress, n)
+    except BaseException:
+        if study is not None:
+            study.close()
+        raise
+    finally:
+        if owns(executor):
+            ex.close()
+    try:
+        columns = {name: np.concatenate([p["columns"][name] for p in parts]) for name in parts[0]["columns"]}
+        retried = sum(int(p["retried"]) for p in parts)
+        messages = [m for p in parts for m in p["messages"]]
+        timings: dict = {}
+        for p in parts:
+            for k, v in p["timings"].items():
+                timings[k] = max(timings.get(k, 0), v) if k == "newton_iterations" else timings.get(k, 0.0) + v
+        cols = {k: P[:, cp.parameter_names.index(k)] for k in keys}
+        for k in cp.parameter_names:
+            if k not in cols and params and k in params:
+                cols[k] = P[:, cp.parameter_names.index(k)]
+        cols.update(columns)
+        fixed = {k: float(v) for k, v in cp.params_dict(base).items() if k not in arrays}
+        result = SweepResult(problem=cp.name, kind=cp.kind, grid={k: arrays[k] for k in keys}, params=fixed,
+                             columns=cols, parameter_columns=list(keys), variable_columns=var_cols,
+                             output_columns=out_cols, sensitivity_columns=sens_cols,
+                             wall_time=time.perf_counter() - t0, retried=retried, messages=messages,
+                             timings=timings, units=len(ranges), resumed=resumed,
+                             failures=[{"unit": i, "error": p["error"]} for i, p in enumerate(parts) if p["error"]])
+        if study is not None:
+            study.finish(result.to_dict(table=False))
+    finally:
+        if study is not None:
+            study.close()
+    return result
+
+
+def _run_units(cp, unit, items, ex, study, progress, n):
+    """Solve the units not yet in the store; returns (parts by unit index, resumed units).
+
+    ``progress`` is the bar over grid points (off when the single serial unit shows its own).
+    """
+    m = len(items)
+    parts: list[dict | None] = [None] * m
+    if study is not None:
+        for i, payload in study.completed("sweep").items():
+            if i < m:
+                parts[i] = _chunk_from_payload(payload)
+    resumed = sum(p is not None for p in parts)
+    todo = [i for i in range(m) if parts[i] is None]
+    done = resumed
+    try:
+        with InterruptGuard() as guard, progress_bar(n, f"{cp.name}: sweep", progress) as bar:
+            bar.update(sum(len(items[i][1]) for i in range(m) if parts[i] is not None))
+            for j, part in ex.map(unit, [items[i] for i in todo]):
+                guard.check()  # a solve that swallowed Ctrl-C must not be recorded
+                i = todo[j]
+                parts[i] = part
+                if study is not None:
+                    ok = part["error"] is None and bool(np.all(part["columns"]["success"]))
+                    first = part["error"] or (part["messages"][0] if part["messages"] else "a point failed")
+                    study.record("sweep", i, _chunk_payload(part), status="ok" if ok else
+                                 ("error" if part["error"] else "failed"), error=None if ok else first,
+                                 duration=part["duration"],
+                                 inputs={"first": int(items[i][0]), "points": len(items[i][1])})
+                done += 1
+                bar.update(len(items[i][1]))
+            guard.check()
+    except KeyboardInterrupt:
+        stop = StudyInterrupted(None if study is None else str(study.path), done, m, "sweep unit")
+        if study is not None:
+            study.interrupted(stop.message)
+        print(f"optdesign: {stop.message}", file=sys.stderr)
+        raise stop from None
+    except Exception as exc:
+        if study is not None:
+            study.interrupted(f"{type(exc).__name__}: {exc}")
+            if not isinstance(exc, InputError):
+                print(f"optdesign: {done} of {m} sweep units are stored in {study.path}; fix the cause and run "
+                      "the same command with --resume to continue", file=sys.stderr)
+        raise
+    return parts, resumed
 
 
 def _sens_columns(cp, S, columns) -> list[str]:
@@ -461,10 +692,10 @@ def batch_newton(cp, X0, P, tol: float = RESIDUAL_TOL, max_iter: int = 50, max_h
     return X, norm <= tol, it
 
 
-def _sweep_root(cp, P, index_list, guess, tol, sensitivities, retry, progress, engine="batch"):
-    _check_root_problem(cp)
+def _sweep_root(cp, P, index_list, X0, tol, sensitivities, retry, progress, engine="batch", offset=0):
+    """One unit of a root sweep: points ``P`` (grid positions ``index_list``, first global index ``offset``)."""
     n = P.shape[0]
-    X0 = _guesses(cp, guess, P)
+    X0 = np.asarray(X0, float)
     timings = {}
     t0 = time.perf_counter()
     try:
@@ -497,8 +728,9 @@ def _sweep_root(cp, P, index_list, guess, tol, sensitivities, retry, progress, e
             retried += 1
             nb = _neighbour(index_list[i])
             start = X0[i]
-            if nb is not None and ok[position[nb]]:
-                start = X[position[nb]]
+            j = position.get(nb)  # a neighbour in another unit is not available (units are independent)
+            if j is not None and ok[j]:
+                start = X[j]
             r = solve_root(cp, guess=start, params=cp.params_dict(P[i]), tol=tol, sensitivities=False)
             if not r.success and not np.array_equal(start, X0[i]):
                 r2 = solve_root(cp, guess=X0[i], params=cp.params_dict(P[i]), tol=tol, sensitivities=False)
@@ -508,11 +740,11 @@ def _sweep_root(cp, P, index_list, guess, tol, sensitivities, retry, progress, e
             ok[i] = r.success
             Y[i] = [r.outputs[k] for k in cp.output_names] if cp.output_names else Y[i]
             if not r.success:
-                messages.append(f"point {i} ({cp.params_dict(P[i])}): {r.message}")
+                messages.append(f"point {offset + i} ({cp.params_dict(P[i])}): {r.message}")
             bar.update(1)
         bar.close()
     elif bad.size:
-        messages += [f"point {i}: newton failed, |r| = {rnorm[i]:.3g}" for i in bad[:20]]
+        messages += [f"point {offset + i}: newton failed, |r| = {rnorm[i]:.3g}" for i in bad[:20]]
     timings["retry"] = time.perf_counter() - t2
     X[~ok] = np.where(np.isfinite(X[~ok]), X[~ok], np.nan)
     columns = {}
@@ -533,7 +765,8 @@ def _sweep_root(cp, P, index_list, guess, tol, sensitivities, retry, progress, e
     return columns, list(cp.variable_names), list(cp.output_names), sens_cols, retried, messages, timings
 
 
-def _sweep_opt(cp, P, index_list, method, objective, sensitivities, progress, x0):
+def _sweep_opt(cp, P, index_list, method, objective, sensitivities, progress, X0, offset=0):
+    """One unit of an optimisation sweep: a continuation chain from ``X0[0]`` over points ``P``."""
     idx_obj = cp._check_objective(objective)
     n = P.shape[0]
     X = np.full((n, cp.nx), np.nan)
@@ -544,12 +777,12 @@ def _sweep_opt(cp, P, index_list, method, objective, sensitivities, progress, x0
     ok = np.zeros(n, bool)
     nit = np.zeros(n, int)
     position = {idx: i for i, idx in enumerate(index_list)}
-    start0 = cp.reference_x if x0 is None else cp.x_vector(x0)
+    start0 = np.asarray(X0, float)[0]
     messages = []
     bar = progress_bar(n, f"{cp.name}: sweep", progress)
     for i, idx in enumerate(index_list):
-        nb = _neighbour(idx)
-        start = X[position[nb]] if (nb is not None and ok[position[nb]]) else start0
+        j = position.get(_neighbour(idx))  # continuation only within the unit
+        start = X[j] if (j is not None and ok[j]) else start0
         raw = cp.solve_nlp(start, P[i], method=method, objective=idx_obj)
         res = result_from_raw(cp, raw, P[i], method, idx_obj)
         if not res.success and not np.array_equal(start, start0):
@@ -566,7 +799,7 @@ def _sweep_opt(cp, P, index_list, method, objective, sensitivities, progress, x0
         ok[i] = res.success
         nit[i] = res.nit
         if not res.success:
-            messages.append(f"point {i} ({cp.params_dict(P[i])}): {res.message}")
+            messages.append(f"point {offset + i} ({cp.params_dict(P[i])}): {res.message}")
         if sensitivities and res.success:
             S[i] = kkt_sensitivity_matrix(cp, raw, P[i], idx_obj)
         bar.update(1)

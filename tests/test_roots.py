@@ -3,7 +3,6 @@ import json
 import math
 
 import casadi as ca
-import numpy as np
 import pytest
 
 import optdesign as od

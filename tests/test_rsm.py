@@ -1,6 +1,5 @@
 """Response surfaces: statsmodels OLS as the oracle, input errors, selection, records, properties."""
 import json
-import warnings
 
 import casadi as ca
 import numpy as np

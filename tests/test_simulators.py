@@ -3,7 +3,6 @@ import json
 import sys
 import textwrap
 
-import numpy as np
 import pytest
 
 import optdesign as od

@@ -1,7 +1,6 @@
 """od.surrogate_optimize: design -> simulator -> RSM -> SQP -> verification -> refinement."""
 import sys
 import textwrap
-import warnings
 
 import numpy as np
 import pytest
@@ -164,7 +163,6 @@ class _records:
         self.store = store
 
     def __enter__(self):
-        import json
         import sqlite3
 
         self.conn = sqlite3.connect(f"{self.store.resolve().as_uri()}?mode=ro", uri=True)

@@ -1,7 +1,6 @@
 """od.sweep: product grids, batched and mapped Newton, retries, continuation, KKT sensitivities."""
 import csv
 import json
-import math
 
 import numpy as np
 import pytest

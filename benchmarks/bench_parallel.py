@@ -96,7 +96,7 @@ def run(quick: bool = False) -> dict:
     cold = {k: t_serial / v["cold_s"] for k, v in out.items()}
     worst = min(speedup, key=speedup.get)
     return {
-        "name": "parallel_multistart",
+        "name": "parallel_speedup_2_workers",
         "ours": rate[worst], "baseline": n / t_serial, "ratio": speedup[worst], "unit": "starts/s", "target": 1.6,
         "speedup_process_warm": speedup["process"], "speedup_dask_warm": speedup["dask"],
         "speedup_process_cold": cold["process"], "speedup_dask_cold": cold["dask"],

@@ -81,7 +81,8 @@ def run(quick: bool = False) -> dict:
              f"(batched newton {1e3 * res.timings.get('newton', 0):.0f} ms), fsolve {int(ok.sum())}/{n * n}; "
              f"max |difference| of the roots {agree:.2e}; with the 18 sensitivity columns optdesign takes "
              f"{ours_sens:.3f} s ({baseline / ours_sens:.1f}x)")
-    return {"ours": ours, "baseline": baseline, "ratio": baseline / ours, "unit": "s", "notes": notes,
+    return {"name": "sweep_vs_python_loop", "ours": ours, "baseline": baseline, "ratio": baseline / ours, "unit": "s",
+            "target": 10.0, "notes": notes,
             "agreement": agree, "solved_ours": int(res.point_success.sum()), "solved_baseline": int(ok.sum()),
             "ours_with_sensitivities": ours_sens, "points": n * n, "sensitivity_points": int(res_s.point_success.sum())}
 

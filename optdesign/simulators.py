@@ -379,30 +379,17 @@ def stored_evaluations(study, items) -> list[Evaluation | None]:
 
 def _run_evaluations(unit, items, out, ex, study, progress, round):
     from .execution import InterruptGuard
-    from .study import StudyInterrupted
+    from .study import UnitLoop
 
     todo = [i for i in range(len(items)) if out[i] is None]
-    done = len(items) - len(todo)
-    try:
-        with InterruptGuard() as guard, progress_bar(len(items), "simulator", progress) as bar:
-            bar.update(done)
-            for j, ev in ex.map(unit, [items[i] for i in todo], progress=bar):
-                guard.check()  # a run killed by Ctrl-C is not a genuine failure: do not record it
-                ev.round = round
-                out[todo[j]] = ev
-                if study is not None:
-                    record_evaluation(study, ev)
-                done += 1
-            guard.check()
-    except KeyboardInterrupt:
-        stop = StudyInterrupted(None if study is None else str(study.path), done, len(items), "evaluation")
-        if study is not None:
-            study.interrupted(stop.message)
-        import sys
-
-        print(f"optdesign: {stop.message}", file=sys.stderr)
-        raise stop from None
-    except Exception as exc:
-        if study is not None:
-            study.interrupted(f"{type(exc).__name__}: {exc}")
-        raise
+    with UnitLoop(study, len(items), "evaluation", done=len(items) - len(todo)) as loop, \
+            InterruptGuard() as guard, progress_bar(len(items), "simulator", progress) as bar:
+        bar.update(loop.done)
+        for j, ev in ex.map(unit, [items[i] for i in todo], progress=bar):
+            guard.check()  # a run killed by Ctrl-C is not a genuine failure: do not record it
+            ev.round = round
+            out[todo[j]] = ev
+            if study is not None:
+                record_evaluation(study, ev)
+            loop.done += 1
+        guard.check()

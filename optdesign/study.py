@@ -107,6 +107,45 @@ class StudyInterrupted(KeyboardInterrupt):
         self.message = msg
 
 
+class UnitLoop:
+    """Context for a driver's loop over units: counts completed units and stops cleanly.
+
+    Ctrl-C becomes :class:`StudyInterrupted` (the run is marked interrupted; its message says how
+    to resume, and the CLI prints it once); any other error marks the run interrupted and, for an
+    internal error, says how many units are safe. Drivers increment ``done`` per stored unit::
+
+        with UnitLoop(study, total=n, kind="start", done=resumed) as loop:
+            for i, value in executor.map(...):
+                study.record(...)
+                loop.done += 1
+    """
+
+    def __init__(self, study, total: int, kind: str, done: int = 0):
+        self.study, self.total, self.kind, self.done = study, int(total), kind, int(done)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc is None:
+            return False
+        study = self.study
+        if isinstance(exc, KeyboardInterrupt):
+            stop = exc if isinstance(exc, StudyInterrupted) else StudyInterrupted(
+                None if study is None else str(study.path), self.done, self.total, self.kind)
+            if study is not None:
+                study.interrupted(stop.message)
+            if stop is exc:
+                return False
+            raise stop from None
+        if isinstance(exc, Exception) and study is not None:
+            study.interrupted(f"{type(exc).__name__}: {exc}")
+            if not isinstance(exc, InputError):  # bad input is reported in one line by the caller
+                print(f"optdesign: {self.done} of {self.total} {self.kind}s are stored in {study.path}; fix the "
+                      "cause and run the same command with --resume to continue", file=sys.stderr)
+        return False
+
+
 # -- JSON that keeps numpy values and NaN/inf exactly ------------------------------------------
 def plain(value):
     """Numpy scalars/arrays -> Python values, recursively; NaN and inf stay floats."""

@@ -186,7 +186,7 @@ def test_interrupted_evaluations_keep_the_finished_ones(tmp_path, capsys):
     pts = [{"a": float(a)} for a in range(5)]
     with pytest.raises(od.StudyInterrupted) as cut:
         evaluate_points(stops_at_3, pts, store=store, name="sim")
-    assert cut.value.done == 3 and "--resume" in capsys.readouterr().err
+    assert cut.value.done == 3 and "--resume" in cut.value.message
     calls = []
 
     def square(x):

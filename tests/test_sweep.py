@@ -187,7 +187,7 @@ def test_store_and_resume_give_the_uninterrupted_table(tmp_path, capsys):
     store = tmp_path / "sweep.sqlite"
     with pytest.raises(od.StudyInterrupted) as cut:
         od.sweep(problem, grid, chunk=5, store=store, executor=_CutAfter(2))
-    assert cut.value.done == 2 and cut.value.total == 4 and "--resume" in capsys.readouterr().err
+    assert cut.value.done == 2 and cut.value.total == 4 and "--resume" in cut.value.message
     assert _stored_units(store) == [0, 1]
     with pytest.raises(od.InputError, match="--resume"):
         od.sweep(problem, grid, chunk=5, store=store)                 # never mixed by accident

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import sys
 import time
 
 import numpy as np
@@ -23,7 +22,7 @@ from ..errors import InputError
 from ..execution import InterruptGuard, get_executor, owns, progress_bar
 from ..result import MultistartResult, Optimum, Result
 from ..sampling import SAMPLERS, sample_box
-from ..study import Study, StudyInterrupted
+from ..study import Study, UnitLoop
 from ..history import History
 from .local import result_from_raw
 
@@ -248,35 +247,22 @@ def _run_starts(cp, points, pvec, method, idx, ex, study, progress):
     resumed = sum(r is not None for r in runs)
     todo = [i for i in range(n) if runs[i] is None]
     unit = _StartUnit(cp, pvec, method, idx)
-    done = resumed
-    try:
-        with InterruptGuard() as guard, progress_bar(n, f"multistart {cp.name}", progress) as bar:
-            bar.update(resumed)
-            for j, value in ex.map(unit, [points[i] for i in todo], progress=bar):
-                guard.check()  # a solve that swallowed Ctrl-C must not be recorded as a failure
-                i = todo[j]
-                if isinstance(value, UnitFailure):
-                    errors[i] = value.message
-                    value = failed_result(cp, points[i], value.message, method, pvec)
-                runs[i] = value
-                if study is not None:
-                    ok = i not in errors
-                    study.record("start", i, result_payload(value), status="ok" if ok else "error",
-                                 error=None if ok else errors[i], duration=value.wall_time,
-                                 inputs=cp.as_dict(cp.variable_names, points[i]))
-                done += 1
-            guard.check()
-    except KeyboardInterrupt:
-        stop = StudyInterrupted(None if study is None else str(study.path), done, n, "start")
-        if study is not None:
-            study.interrupted(stop.message)
-        raise stop from None  # its message says how to resume; the CLI prints it
-    except Exception as exc:
-        if study is not None:
-            study.interrupted(f"{type(exc).__name__}: {exc}")
-            if not isinstance(exc, InputError):  # bad input is reported in one line by the caller
-                print(f"optdesign: {done} of {n} starts are stored in {study.path}; fix the cause and run the "
-                      "same command with --resume to continue", file=sys.stderr)
-        raise
+    with UnitLoop(study, n, "start", done=resumed) as loop, InterruptGuard() as guard, \
+            progress_bar(n, f"multistart {cp.name}", progress) as bar:
+        bar.update(resumed)
+        for j, value in ex.map(unit, [points[i] for i in todo], progress=bar):
+            guard.check()  # a solve that swallowed Ctrl-C must not be recorded as a failure
+            i = todo[j]
+            if isinstance(value, UnitFailure):
+                errors[i] = value.message
+                value = failed_result(cp, points[i], value.message, method, pvec)
+            runs[i] = value
+            if study is not None:
+                ok = i not in errors
+                study.record("start", i, result_payload(value), status="ok" if ok else "error",
+                             error=None if ok else errors[i], duration=value.wall_time,
+                             inputs=cp.as_dict(cp.variable_names, points[i]))
+            loop.done += 1
+        guard.check()
     failures = [{"start": i, "error": errors[i]} for i in sorted(errors)]
     return runs, failures, resumed

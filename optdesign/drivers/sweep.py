@@ -24,7 +24,6 @@ import hashlib
 import io
 import itertools
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,7 +36,7 @@ from ..compiled import compile
 from ..errors import InputError
 from ..execution import InterruptGuard, get_executor, owns, progress_bar
 from ..result import jsonable, write_json
-from ..study import Study, StudyInterrupted
+from ..study import Study, UnitLoop
 from ..sensitivity import kkt_sensitivity_matrix, root_sensitivities_batch
 from .local import result_from_raw
 from .roots import RESIDUAL_TOL, _cache, _check_root_problem, guess_vector, in_bounds, mapped_rootfinder, solve_root
@@ -522,37 +521,23 @@ def _run_units(cp, unit, items, ex, study, progress, n):
                 parts[i] = _chunk_from_payload(payload)
     resumed = sum(p is not None for p in parts)
     todo = [i for i in range(m) if parts[i] is None]
-    done = resumed
-    try:
-        with InterruptGuard() as guard, progress_bar(n, f"{cp.name}: sweep", progress) as bar:
-            bar.update(sum(len(items[i][1]) for i in range(m) if parts[i] is not None))
-            for j, part in ex.map(unit, [items[i] for i in todo]):
-                guard.check()  # a solve that swallowed Ctrl-C must not be recorded
-                i = todo[j]
-                parts[i] = part
-                if study is not None:
-                    ok = part["error"] is None and bool(np.all(part["columns"]["success"]))
-                    first = part["error"] or (part["messages"][0] if part["messages"] else "a point failed")
-                    study.record("sweep", i, _chunk_payload(part), status="ok" if ok else
-                                 ("error" if part["error"] else "failed"), error=None if ok else first,
-                                 duration=part["duration"],
-                                 inputs={"first": int(items[i][0]), "points": len(items[i][1])})
-                done += 1
-                bar.update(len(items[i][1]))
-            guard.check()
-    except KeyboardInterrupt:
-        stop = StudyInterrupted(None if study is None else str(study.path), done, m, "sweep unit")
-        if study is not None:
-            study.interrupted(stop.message)
-        print(f"optdesign: {stop.message}", file=sys.stderr)
-        raise stop from None
-    except Exception as exc:
-        if study is not None:
-            study.interrupted(f"{type(exc).__name__}: {exc}")
-            if not isinstance(exc, InputError):
-                print(f"optdesign: {done} of {m} sweep units are stored in {study.path}; fix the cause and run "
-                      "the same command with --resume to continue", file=sys.stderr)
-        raise
+    with UnitLoop(study, m, "sweep unit", done=resumed) as loop, InterruptGuard() as guard, \
+            progress_bar(n, f"{cp.name}: sweep", progress) as bar:
+        bar.update(sum(len(items[i][1]) for i in range(m) if parts[i] is not None))
+        for j, part in ex.map(unit, [items[i] for i in todo]):
+            guard.check()  # a solve that swallowed Ctrl-C must not be recorded
+            i = todo[j]
+            parts[i] = part
+            if study is not None:
+                ok = part["error"] is None and bool(np.all(part["columns"]["success"]))
+                first = part["error"] or (part["messages"][0] if part["messages"] else "a point failed")
+                study.record("sweep", i, _chunk_payload(part), status="ok" if ok else
+                             ("error" if part["error"] else "failed"), error=None if ok else first,
+                             duration=part["duration"],
+                             inputs={"first": int(items[i][0]), "points": len(items[i][1])})
+            loop.done += 1
+            bar.update(len(items[i][1]))
+        guard.check()
     return parts, resumed
 
 

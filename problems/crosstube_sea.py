@@ -40,15 +40,20 @@ def surfaces(x1, x2, x3, x4):
     return sea, mass, delta, n
 
 
+def declare_variables(p: od.Problem):
+    """Declare x1..x4 with the Section 3.8 bounds (g4-g11) on ``p`` and return their symbols."""
+    mm = dict(unit="m", display_unit="mm", display_factor=1000.0)
+    return (p.variable("x1", lower=0.030, upper=0.044, label="aft crosstube outer radius", **mm),
+            p.variable("x2", lower=0.002, upper=0.008, label="aft crosstube thickness", **mm),
+            p.variable("x3", lower=0.030, upper=0.044, label="forward crosstube outer radius", **mm),
+            p.variable("x4", lower=0.002, upper=0.008, label="forward crosstube thickness", **mm))
+
+
 def build(mass_limit: float = 9.06, delta_limit: float = 0.350, n_limit: float = 3.5) -> od.Problem:
     """The Section 3.8 problem: maximise SEA subject to mass, C.G. stroke and load-factor limits."""
     p = od.Problem("crosstube-sea", description="crosstube sizing for maximum SEA on the Box-Behnken "
                    "quadratic surrogate (thesis Ch. 3)")
-    mm = dict(unit="m", display_unit="mm", display_factor=1000.0)
-    x1 = p.variable("x1", lower=0.030, upper=0.044, label="aft crosstube outer radius", **mm)
-    x2 = p.variable("x2", lower=0.002, upper=0.008, label="aft crosstube thickness", **mm)
-    x3 = p.variable("x3", lower=0.030, upper=0.044, label="forward crosstube outer radius", **mm)
-    x4 = p.variable("x4", lower=0.002, upper=0.008, label="forward crosstube thickness", **mm)
+    x1, x2, x3, x4 = declare_variables(p)
     sea, mass, delta, n = surfaces(x1, x2, x3, x4)
     p.maximize(sea, name="SEA", unit="J/kg")
     p.subject_to(mass <= mass_limit, name="mass")          # (3.19)

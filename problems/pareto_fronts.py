@@ -36,15 +36,11 @@ GRAVITY = 9.81
 
 def build_crosstube_front(mass_limit: float = 9.06, n_limit: float = 3.5) -> od.Problem:
     """SEA (max) against the C.G. stroke delta_max (min) on the Chapter 3 surrogate."""
-    from problems.crosstube_sea import surfaces
+    from problems.crosstube_sea import declare_variables, surfaces
 
     p = od.Problem("crosstube-front", description="crosstube SEA against C.G. stroke on the Box-Behnken "
                    "surrogate (thesis Ch. 3)")
-    mm = dict(unit="m", display_unit="mm", display_factor=1000.0)
-    x1 = p.variable("x1", lower=0.030, upper=0.044, label="aft crosstube outer radius", **mm)
-    x2 = p.variable("x2", lower=0.002, upper=0.008, label="aft crosstube thickness", **mm)
-    x3 = p.variable("x3", lower=0.030, upper=0.044, label="forward crosstube outer radius", **mm)
-    x4 = p.variable("x4", lower=0.002, upper=0.008, label="forward crosstube thickness", **mm)
+    x1, x2, x3, x4 = declare_variables(p)
     sea, mass, delta, n = surfaces(x1, x2, x3, x4)      # Eqs. (3.14)-(3.17)
     p.maximize(sea, name="SEA", unit="J/kg")
     p.minimize(delta, name="delta_max", unit="m")       # (3.20) as an objective

@@ -197,11 +197,29 @@ def cmd_multistart(args) -> int:
     return _finish(args, problem, result, "multistart", seed=args.seed, t0=t0, extra={"method": args.method})
 
 
+def _seed_list(text: str) -> list[int]:
+    try:
+        return [int(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise InputError(f"--seeds must be comma-separated integers, e.g. 0,1,2,3,4; got {text!r}") from None
+
+
 def cmd_ga(args) -> int:
     import optdesign as od
 
     problem, params = _load(args.problem, _pairs(args.param, "--param"))
     t0 = time.perf_counter()
+    if args.seeds:
+        # several GA runs, each polished (thesis Table 4.5): one command
+        if args.store or args.resume:
+            raise InputError("--seeds runs one GA per seed; --store/--resume apply to a single --seed run")
+        if args.polish == "none":
+            raise InputError("--seeds polishes every GA run by SQP (Table 4.5); drop --polish none")
+        seeds = _seed_list(args.seeds)
+        kw = {k: v for k, v in _executor_kw(args).items() if k in ("executor", "workers")}
+        result = od.genetic_study(problem, seeds=seeds, population=args.population, generations=args.generations,
+                                  polish=args.polish, params=params, progress=False if args.quiet else None, **kw)
+        return _finish(args, problem, result, "genetic_study", seed=seeds, t0=t0)
     result = od.genetic(problem, population=args.population, generations=args.generations, seed=args.seed,
                         polish=None if args.polish == "none" else args.polish, params=params,
                         progress=False if args.quiet else None, **_executor_kw(args))
@@ -313,6 +331,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--generations", type=_positive_int, default=100)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--polish", default="sqp", choices=["sqp", "none"])
+    p.add_argument("--seeds", metavar="S1,S2,...", help="one GA per seed, each polished by SQP (Table 4.5 study)")
     add_exec(p)
     p = add("pareto", cmd_pareto, "Pareto front of a multi-objective problem")
     p.add_argument("--method", default="nsga2", choices=["nsga2", "epsilon", "hybrid"])

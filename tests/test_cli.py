@@ -160,3 +160,16 @@ def test_reproduce_only_crosstube(tmp_path):
     s = json.loads((tmp_path / "crosstube-sea" / "summary.json").read_text())
     assert all(r["status"] == "ok" for r in s["rows"])
     assert (tmp_path / "crosstube-sea" / "fig3_3_sea_vs_x2.png").exists()
+
+
+def test_ga_seeds_runs_the_table_4_5_study(tmp_path):
+    out = tmp_path / "study"
+    res = run("ga", "mrea-bifold", "--seeds", "0,1", "--population", "30", "--generations", "12", "--out", str(out),
+              "--quiet")
+    assert res.returncode == 0, res.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["driver"] == "genetic_study" and s["seed"] == [0, 1] and len(s["runs"]) == 2
+    assert s["converged_to_best"] == 2 and s["best"]["f"] > 2.0
+    assert (out / "ga_study.csv").exists()
+    bad = run("ga", "mrea-bifold", "--seeds", "0,1", "--polish", "none")
+    assert bad.returncode == 2 and "--polish none" in bad.stderr

@@ -613,7 +613,8 @@ def _grid(lo, hi, counts):
 # -- the driver ------------------------------------------------------------------------------
 def pareto(problem, method: str = "nsga2", points: int = 50, seed: int = 0, generations: int | None = None,
            params: dict | None = None, progress: bool | None = None, executor=None, store=None,
-           resume: bool = False, workers: int | None = None, objective=0, solver: str = "sqp",
+           resume: bool = False, workers: int | None = None, scheduler: str | None = None, objective=0,
+           solver: str = "sqp",
            crossover_rate: float = 0.9, mutation_rate: float | None = None, eta_c: float = 15.0,
            eta_m: float = 20.0, anchor_starts: int = 4, duplicate_tol: float = 1e-6) -> ParetoFront:
     """Pareto front of a problem that declares two or more objectives.
@@ -635,7 +636,7 @@ def pareto(problem, method: str = "nsga2", points: int = 50, seed: int = 0, gene
         which refuses it).
     params : dict, optional
         Parameter overrides.
-    executor, workers : optional
+    executor, workers, scheduler : optional
         Where the hybrid's refinement solves and NSGA-II's population blocks run (see
         :mod:`optdesign.execution`). The epsilon sweep is one warm-started chain: serial only.
     store : str or Path, optional
@@ -673,7 +674,7 @@ def pareto(problem, method: str = "nsga2", points: int = 50, seed: int = 0, gene
         if generations is not None:
             raise InputError(f"generations={generations!r} applies to nsga2 and hybrid; the epsilon method takes "
                              "only points (drop --generations)")
-        if executor not in (None, "serial") or workers not in (None, 1):
+        if executor not in (None, "serial") or workers not in (None, 1) or scheduler is not None:
             raise InputError(f"executor={executor!r}: the epsilon sweep is one warm-started chain and runs in this "
                              "process; drop --executor/--workers or use method 'hybrid'")
     generations = 100 if generations is None else _int_option("generations", generations, 0)
@@ -705,7 +706,7 @@ def pareto(problem, method: str = "nsga2", points: int = 50, seed: int = 0, gene
         study = Study.open(store, problem=cp, driver="pareto", seed=seed, options=options, resume=resume,
                            executor=executor if isinstance(executor, str) else None, workers=workers)
     own = owns(executor)
-    ex = get_executor(executor, workers=workers)
+    ex = get_executor(executor, workers=workers, scheduler=scheduler)
     ga_status = ""
     try:
         if method == "epsilon":

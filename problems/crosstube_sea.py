@@ -118,7 +118,7 @@ def reproduce(out_dir, quick: bool = False) -> dict:
     ax.legend()
     figures.append(save_figure(fig, out / "fig3_3_sea_vs_x2.png"))
     text = ("Each Table 3.2 start is solved by SQP on the scaled problem; a 200-start Latin-hypercube "
-            f"multistart (seed 0) finds {len(ms.optima)} distinct optimum/optima, and "
+            f"multistart (seed 0) finds {len(ms.optima)} distinct optim{'um' if len(ms.optima) == 1 else 'a'}, and "
             f"{ms.converged_to_best}/{ms.starts} starts reach the best.")
     summary = {"best": best.to_dict(), "table_3_2": starts, "multistart": ms.to_dict(), "thesis": THESIS}
     mm = ", ".join

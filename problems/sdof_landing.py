@@ -131,13 +131,15 @@ def peak_on_interval(coef, zeta, wd, t_end, value):
 
 
 # -- problems ------------------------------------------------------------------------------------
-def _sdof_parameters(p, k, m, c, v0, S, L):
-    return (p.parameter("k", k, unit="N/m", label="overall equivalent gear stiffness k_e,all"),
-            p.parameter("m", m, unit="kg", label="helicopter mass"),
-            p.parameter("c", c, unit="N s/m", label="overall equivalent damping c_e,all"),
-            p.parameter("v0", v0, unit="m/s", label="sink rate"),
-            p.parameter("S", S, unit="m", label="permissible EA stroke"),
-            p.parameter("L", L, label="rotor lift factor"))
+_PARAMETERS = {"k": ("N/m", "overall equivalent gear stiffness k_e,all"), "m": ("kg", "helicopter mass"),
+               "c": ("N s/m", "overall equivalent damping c_e,all"), "v0": ("m/s", "sink rate"),
+               "S": ("m", "permissible EA stroke"), "L": (None, "rotor lift factor")}
+
+
+def _declare_parameters(p, **values):
+    """Declare the Table 5.1 parameters given (in the order given) and return their symbols."""
+    return tuple(p.parameter(name, value, unit=_PARAMETERS[name][0], label=_PARAMETERS[name][1])
+                 for name, value in values.items())
 
 
 #: one start for every sink rate and lift factor (Newton converges from it over v0 2.5-5 m/s, L 0.3-1)
@@ -150,7 +152,7 @@ def declare_bingham(p, k, m, c, v0, S, L) -> dict:
     Returns the symbols (``Bi_c``, ``t_c``, ``Bi_r``, parameters and ``nd``) so that other
     problems (the semi-active inverse model) can extend it.
     """
-    kk, mm, cc, vv, SS, LL = _sdof_parameters(p, k, m, c, v0, S, L)
+    kk, mm, cc, vv, SS, LL = _declare_parameters(p, k=k, m=m, c=c, v0=v0, S=S, L=L)
     Bi_c = p.variable("Bi_c", lower=-5.0, upper=10.0, label="compression Bingham number f_yc/(c v0)")
     t_c = p.variable("t_c", lower=1e-3, upper=4.0, label="non-dimensional time of the first rest")
     Bi_r = p.variable("Bi_r", lower=-5.0, upper=30.0, label="rebound Bingham number f_yr/(c v0)")
@@ -193,7 +195,7 @@ def build_response(k=TABLE_5_1["k_baseline"], m=TABLE_5_1["m"], c=TABLE_5_1["c"]
     """Peaks of the MREA response for given Bingham numbers (Table 5.4): rest time as the unknown."""
     p = od.Problem("bingham-response", description="peak responses of the SDOF+MREA model for given "
                    "Bingham numbers (thesis Table 5.4)")
-    kk, mm, cc, vv, SS, LL = _sdof_parameters(p, k, m, c, v0, S, L)
+    kk, mm, cc, vv, SS, LL = _declare_parameters(p, k=k, m=m, c=c, v0=v0, S=S, L=L)
     bc = p.parameter("Bi_c", Bi_c, label="compression Bingham number")
     br = p.parameter("Bi_r", Bi_r, label="rebound Bingham number")
     t_c = p.variable("t_c", lower=1e-3, upper=4.0, label="non-dimensional time of the first rest")
@@ -251,11 +253,7 @@ def build_passive_ea(k=TABLE_5_1["k_baseline"], m=TABLE_5_1["m"], v0=TABLE_5_1["
     """ζ of minimum peak acceleration of the passive EA (Table 5.2 designs C and E, Figs. 5.4-5.5)."""
     p = od.Problem("passive-ea", description="passive EA damping ratio for minimum peak acceleration "
                    "(thesis Table 5.2, designs C/E)")
-    kk = p.parameter("k", k, unit="N/m")
-    mm = p.parameter("m", m, unit="kg")
-    vv = p.parameter("v0", v0, unit="m/s")
-    SS = p.parameter("S", S, unit="m")
-    LL = p.parameter("L", L)
+    kk, mm, vv, SS, LL = _declare_parameters(p, k=k, m=m, v0=v0, S=S, L=L)  # c = 2 zeta m wn (Eq. 5.14)
     zeta = p.variable("zeta", lower=0.02, upper=0.95, label="viscous damping ratio")
     q = _passive(p, zeta, kk, mm, vv, SS, LL)
     p.minimize(q["a_peak"] / q["a_max"], name="A_norm")
@@ -269,11 +267,7 @@ def build_passive_ea_stroke(k=TABLE_5_1["k_baseline"], m=TABLE_5_1["m"], v0=TABL
     """ζ for which the passive EA uses exactly the full stroke (Table 5.2 designs D and F)."""
     p = od.Problem("passive-ea-stroke", description="passive EA damping ratio for full stroke, peak "
                    "displacement = S (thesis Table 5.2, designs D/F)")
-    kk = p.parameter("k", k, unit="N/m")
-    mm = p.parameter("m", m, unit="kg")
-    vv = p.parameter("v0", v0, unit="m/s")
-    SS = p.parameter("S", S, unit="m")
-    LL = p.parameter("L", L)
+    kk, mm, vv, SS, LL = _declare_parameters(p, k=k, m=m, v0=v0, S=S, L=L)  # c = 2 zeta m wn (Eq. 5.14)
     zeta = p.variable("zeta", lower=0.0, upper=0.99, label="viscous damping ratio")
     t_p = p.variable("t_p", lower=1e-3, upper=4.0, label="non-dimensional time of the peak")
     q = _passive(p, zeta, kk, mm, vv, SS, LL)

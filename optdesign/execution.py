@@ -366,12 +366,7 @@ class ProcessExecutor(SerialExecutor):
                         self._pool = None
                         raise RuntimeError("a worker process died (crashed or was killed); finished units are kept "
                                            "-- rerun with --resume to continue") from None
-                    for index, value in results:
-                        if progress is not None:
-                            progress.update(1)
-                        yield index, value
-                    if error is not None:
-                        raise error.exc
+                    yield from _unpack_chunk(results, error, progress)
         finally:
             for fut in pending:
                 fut.cancel()
@@ -494,12 +489,7 @@ class DaskExecutor(SerialExecutor):
         try:
             for fut in as_completed(futures):
                 results, error = fut.result()
-                for index, value in results:
-                    if progress is not None:
-                        progress.update(1)
-                    yield index, value
-                if error is not None:
-                    raise error.exc
+                yield from _unpack_chunk(results, error, progress)
         finally:
             client.cancel([f for f in futures if not f.done()])
             del shared
@@ -553,6 +543,16 @@ class InterruptGuard:
         if self._installed:
             signal.signal(signal.SIGINT, self._old if self._old is not None else signal.default_int_handler)
             self._installed = False
+
+
+def _unpack_chunk(results, error, progress):
+    """Yield a finished chunk's (index, value) pairs, then re-raise the error that stopped it."""
+    for index, value in results:
+        if progress is not None:
+            progress.update(1)
+        yield index, value
+    if error is not None:
+        raise error.exc
 
 
 def get_executor(executor=None, workers: int | None = None, scheduler: str | None = None):

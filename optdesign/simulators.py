@@ -317,8 +317,7 @@ def evaluate_points(simulator, points: Sequence[dict], responses: Sequence[str] 
                 or type(simulator).__name__
             study = Study.open(store, problem=str(label), driver="evaluate", seed=None,
                                options={"responses": responses}, resume=resume,
-                               executor=getattr(ex, "name", type(ex).__name__), workers=getattr(ex, "workers", None),
-                               total=len(items))
+                               executor=ex, total=len(items))
             own_study = True
         if study is not None:
             for i, ev in enumerate(stored_evaluations(study, items)):

@@ -290,7 +290,7 @@ class Study:
     # -- opening ------------------------------------------------------------------------------
     @classmethod
     def open(cls, path, problem, driver: str, seed=None, options: dict | None = None, resume: bool = False,
-             executor: str | None = None, workers: int | None = None, total: int | None = None) -> "Study":
+             executor=None, workers: int | None = None, total: int | None = None) -> "Study":
         """Open (or create) the store of a study.
 
         Parameters
@@ -308,9 +308,13 @@ class Study:
             Continue a store that already holds units of this study; without it such a store
             is refused so that work is never mixed by accident.
         executor, workers, total : optional
-            Recorded with the run (informational; a study may resume on another executor);
-            ``total`` is the number of units the run aims at, shown by :func:`show`.
+            Recorded with the run (informational; a study may resume on another executor).
+            ``executor`` is a name or an executor object (its ``name`` and ``workers`` are
+            read); ``total`` is the number of units the run aims at, shown by :func:`show`.
         """
+        if executor is not None and not isinstance(executor, str):
+            workers = workers if workers is not None else getattr(executor, "workers", None)
+            executor = getattr(executor, "name", type(executor).__name__)
         path = Path(path)
         if path.is_dir():
             raise InputError(f"store {str(path)!r} is a directory; give a file name such as study.sqlite")
@@ -508,12 +512,17 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def _open_existing(path: Path):
+    """A read-only connection to an existing store (InputError when the file is missing)."""
+    if not path.is_file():
+        raise InputError(f"store {str(path)!r} does not exist; give the path of a --store file")
+    return _connect_ro(path)
+
+
 def show(path) -> str:
     """Counts and status of a store, as text (``optdesign study show FILE``)."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"store {str(path)!r} does not exist; give the path of a --store file")
-    conn = _connect_ro(path)
+    conn = _open_existing(path)
     try:
         meta = _read_meta(conn)
         runs = conn.execute("SELECT id, started, finished, status, executor, workers, resumed, message, summary, "
@@ -598,9 +607,7 @@ def export(path, directory) -> list[Path]:
     then ``input.*`` and the flattened payload) and ``iterations.csv`` when histories exist.
     """
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"store {str(path)!r} does not exist; give the path of a --store file")
-    conn = _connect_ro(path)
+    conn = _open_existing(path)
     try:
         meta = _read_meta(conn)
         runs = conn.execute("SELECT id, started, finished, status, code_version, executor, workers, resumed, total, "

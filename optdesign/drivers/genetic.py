@@ -410,7 +410,7 @@ def genetic(problem, population: int = 100, generations: int = 100, seed: int = 
         unit_options = {"population": population, **{k: v for k, v in options.items() if k != "polish_starts"},
                         "polish": method}
         study = Study.open(store, problem=cp, driver="genetic", seed=seed, options=unit_options, resume=resume,
-                           executor=getattr(ex, "name", None), workers=nworkers, total=generations + 1)
+                           executor=ex, workers=nworkers, total=generations + 1)
         stored = study.completed("generation")
         if stored:
             # generations are stored in order, each with the full loop state after it

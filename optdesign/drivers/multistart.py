@@ -200,8 +200,7 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
                        "points": _points_digest(points), "method": method, "params": cp.params_dict(pvec),
                        "objective": cp.objective_names[idx]}
             study = Study.open(store, problem=cp, driver="multistart", seed=int(seed), options=options,
-                               resume=resume, executor=getattr(ex, "name", type(ex).__name__),
-                               workers=getattr(ex, "workers", None), total=n)
+                               resume=resume, executor=ex, total=n)
         runs, failures, resumed = _run_starts(cp, points, pvec, method, idx, ex, study, progress)
     except BaseException:
         if study is not None:

@@ -459,8 +459,7 @@ def surrogate_optimize(spec, simulator, *, design="bbd", design_options: dict | 
                    "refine_options": plain(refine_options)}
         try:
             study = Study.open(store, problem=spec.name, driver="surrogate", seed=int(seed), options=options,
-                               resume=resume, executor=getattr(ex, "name", type(ex).__name__),
-                               workers=getattr(ex, "workers", None))
+                               resume=resume, executor=ex)
         except BaseException:
             if own_executor and hasattr(ex, "close"):
                 ex.close()

@@ -468,8 +468,7 @@ def sweep(problem, grid: dict, params: dict | None = None, guess=None, method: s
             if not root:
                 options["objective"] = cp.objective_names[idx_obj]
             study = Study.open(store, problem=cp, driver="sweep", seed=None, options=options, resume=resume,
-                               executor=getattr(ex, "name", type(ex).__name__), workers=getattr(ex, "workers", None),
-                               total=len(ranges))
+                               executor=ex, total=len(ranges))
         unit = _SweepUnit(cp, root, settings, progress if single else False)
         items = [(r.start, P[r.start:r.stop], index_list[r.start:r.stop], X0[r.start:r.stop]) for r in ranges]
         parts, resumed = _run_units(cp, unit, items, ex, study, False if single else progress, n)

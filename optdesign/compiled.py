@@ -315,6 +315,27 @@ class CompiledProblem:
             vmax = np.maximum(vmax, bv.max(axis=1))
         return vmax
 
+    def deb_keys(self, F, G, sign):
+        """Deb's feasibility rules on a population, as arrays (GA and NSGA-II share them).
+
+        Returns the objectives to minimise (``F * sign``), the violation key (0 when feasible,
+        else the total scaled violation: feasible beats infeasible, less violation wins), the
+        max scaled violation and the feasible flags. A NaN constraint or a non-finite objective
+        counts as infinitely violated.
+        """
+        Fm = np.asarray(F, float) * sign
+        G = np.atleast_2d(np.asarray(G, float))
+        n = Fm.shape[0]
+        if G.shape[1]:
+            v = np.where(np.isnan(G), np.inf, self.violation(G) / self.gscale)
+            vsum, vmax = v.sum(axis=1), v.max(axis=1)
+        else:
+            vsum = vmax = np.zeros(n)
+        bad = ~np.isfinite(Fm) if Fm.ndim == 1 else ~np.all(np.isfinite(Fm), axis=1)
+        vsum, vmax = np.where(bad, np.inf, vsum), np.where(bad, np.inf, vmax)
+        feasible = vmax <= FEAS_TOL
+        return Fm, np.where(feasible, 0.0, vsum), vmax, feasible
+
     # -- the scaled NLP ----------------------------------------------------------------------
     def objective_scale(self, pvec, objective: int = 0) -> float:
         """|f| at the reference point (1 if that is zero or not finite)."""

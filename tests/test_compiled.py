@@ -86,3 +86,18 @@ def test_exact_derivatives_in_scaled_nlp():
     h = 1e-6
     fd = [(float(F(z + h * e, pn)[0]) - f0) / h for e in np.eye(3)]
     assert np.allclose(g0, fd, rtol=1e-4, atol=1e-6)
+
+
+def test_deb_keys_rank_feasible_before_infeasible():
+    p = od.Problem("deb")
+    x = p.variable("x", 0, 4)
+    p.minimize(x, name="f")
+    p.subject_to(x >= 2, name="low")
+    cp = od.compile(p)
+    X = np.array([[3.0], [1.5], [0.5], [2.5]])
+    ev = cp.evaluate_batch(X)
+    F, key, vmax, feasible = cp.deb_keys(ev["f"][:, 0], ev["g"], 1.0)
+    assert feasible.tolist() == [True, False, False, True]
+    assert key[0] == key[3] == 0.0 and 0 < key[1] < key[2]      # less violation wins among infeasible
+    _, key_nan, vmax_nan, feas_nan = cp.deb_keys(np.array([np.nan]), np.array([[3.0]]), 1.0)
+    assert not feas_nan[0] and np.isinf(key_nan[0])             # a NaN objective is infinitely violated

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from deap import base, tools
 
-from ..compiled import FEAS_TOL, CompiledProblem, RawSolve, compile
+from ..compiled import CompiledProblem, RawSolve, compile
 from ..errors import InputError
 from ..execution import get_executor, progress_bar
 from ..history import History
@@ -217,21 +217,8 @@ class _EvalChunk:
 
 def _fitness(cp: CompiledProblem, f, g, sign):
     """Deb keys: (total scaled violation or 0 when feasible, objective to minimise, max violation)."""
-    n = f.shape[0]
-    if g.shape[1]:
-        v = cp.violation(g) / cp.gscale
-        v = np.where(np.isnan(g), np.inf, v)
-        vmax, vsum = v.max(axis=1), v.sum(axis=1)
-    else:
-        vmax = vsum = np.zeros(n)
-    fmin = sign * f
-    bad = ~np.isfinite(fmin)
-    vsum = np.where(bad, np.inf, vsum)
-    vmax = np.where(bad, np.inf, vmax)
-    fmin = np.where(bad, np.inf, fmin)
-    feasible = vmax <= FEAS_TOL
-    key_v = np.where(feasible, 0.0, vsum)
-    return key_v, fmin, vmax, feasible
+    fmin, key_v, vmax, feasible = cp.deb_keys(f, g, sign)
+    return key_v, np.where(np.isfinite(fmin), fmin, np.inf), vmax, feasible
 
 
 # -- validation ------------------------------------------------------------------------------

@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..compiled import FEAS_TOL, CompiledProblem, RawSolve, compile
+from ..compiled import CompiledProblem, RawSolve, compile
 from ..errors import InputError
 from ..execution import get_executor, owns, progress_bar
 from ..history import History
@@ -364,19 +364,8 @@ class _Individual(list):
 
 
 def _violations(cp: CompiledProblem, F, G, sign):
-    """Minimised objectives, total and max scaled violations (NaN objective: infinitely violated)."""
-    Fm = np.asarray(F, float) * sign
-    n = Fm.shape[0]
-    if G.shape[1]:
-        v = cp.violation(G) / cp.gscale
-        v = np.where(np.isnan(G), np.inf, v)
-        vsum, vmax = v.sum(axis=1), v.max(axis=1)
-    else:
-        vsum = vmax = np.zeros(n)
-    bad = ~np.all(np.isfinite(Fm), axis=1)
-    vsum, vmax = np.where(bad, np.inf, vsum), np.where(bad, np.inf, vmax)
-    feasible = vmax <= FEAS_TOL
-    return Fm, np.where(feasible, 0.0, vsum), vmax, feasible
+    """Minimised objectives, violation key, max scaled violation, feasible (Deb's rules)."""
+    return cp.deb_keys(F, G, sign)
 
 
 def _assign_penalised(pop) -> None:

@@ -154,7 +154,8 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
     # plots
     figures.append(_parity_calibration(cal, out_dir / "calibration_parity.png"))
     for name, s in res.round_surfaces[0].items():
-        figures.append(_plot_surface_parity(name, s, out_dir / f"rsm_parity_{name}.png"))
+        figures.append(s.plot_predicted(out_dir / f"rsm_parity_{name}.png", actual="simulator",
+                                         predicted="quadratic RSM"))
     p, fig33 = _sea_vs_x2(res, sim, out_dir / "fig_3_3_sea_vs_x2.png")
     figures.append(p)
     figures.append(_force_deflection(sim, res.best.x, out_dir / "force_deflection.png"))
@@ -191,15 +192,3 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
     return {"rows": rows, "summary": summary, "figures": [str(f) for f in figures], "text": text}
 
 
-def _plot_surface_parity(name, s, path):
-    from optdesign.plotting import new_figure, save_figure
-
-    fig, ax = new_figure(size=(4.4, 4.2))
-    ax.plot(s.y, s.fitted, "o", ms=4)
-    lo, hi = float(min(s.y.min(), s.fitted.min())), float(max(s.y.max(), s.fitted.max()))
-    ax.plot([lo, hi], [lo, hi], "k--", lw=1)
-    ax.set_xlabel(f"simulator {name}")
-    ax.set_ylabel(f"quadratic RSM {name}")
-    ax.set_title(f"{name} (27-run BBD): R2 {s.r2:.4f}, adj {s.r2_adj:.4f}, pred {s.r2_pred:.4f}", fontsize=8)
-    ax.grid(True, alpha=0.3)
-    return save_figure(fig, path)

@@ -260,18 +260,7 @@ class SurrogateResult:
 
     def plot_parity(self, response: str, path=None):
         """Simulator against surrogate at the runs of the last fit."""
-        from ..plotting import new_figure, save_figure
-
-        s = self.surfaces[response]
-        fig, ax = new_figure(size=(4.4, 4.2))
-        ax.plot(s.y, s.fitted, "o", ms=4, label="fitted runs")
-        lo, hi = float(min(s.y.min(), s.fitted.min())), float(max(s.y.max(), s.fitted.max()))
-        ax.plot([lo, hi], [lo, hi], "k--", lw=1)
-        ax.set_xlabel(f"simulator {response}")
-        ax.set_ylabel(f"surrogate {response}")
-        ax.set_title(f"{response}: R2 {s.r2:.4f}, adj {s.r2_adj:.4f}, pred {s.r2_pred:.4f}", fontsize=9)
-        ax.grid(True, alpha=0.3)
-        return save_figure(fig, path) if path is not None else fig
+        return self.surfaces[response].plot_predicted(path, actual="simulator", predicted="surrogate")
 
     def summary_text(self) -> str:
         obj = self.spec.objective

@@ -32,6 +32,11 @@ def jsonable(value):
     return value
 
 
+def value_line(label: str, values: dict) -> str:
+    """``  label: a = 1.5, b = 2`` for summaries."""
+    return f"  {label}: " + ", ".join(f"{k} = {v:.6g}" for k, v in values.items())
+
+
 def write_json(data: dict, path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -108,12 +113,12 @@ class Result:
         """A few human lines: status, objective, variables, constraints."""
         state = "converged" if self.success else ("FEASIBLE, solver did not converge" if self.feasible else "INFEASIBLE")
         lines = [f"{self.problem} [{self.method}]: {state} in {self.nit} iterations, {1e3 * self.wall_time:.1f} ms"]
-        lines.append("  objectives: " + ", ".join(f"{k} = {v:.6g}" for k, v in self.objectives.items()))
-        lines.append("  x: " + ", ".join(f"{k} = {v:.6g}" for k, v in self.x.items()))
+        lines.append(value_line("objectives", self.objectives))
+        lines.append(value_line("x", self.x))
         if self.constraints:
-            lines.append("  constraints: " + ", ".join(f"{k} = {v:.6g}" for k, v in self.constraints.items()))
+            lines.append(value_line("constraints", self.constraints))
         if self.outputs:
-            lines.append("  outputs: " + ", ".join(f"{k} = {v:.6g}" for k, v in self.outputs.items()))
+            lines.append(value_line("outputs", self.outputs))
         if not self.success:
             lines.append(f"  message: {self.message}")
         return "\n".join(lines)

@@ -20,7 +20,7 @@ import numpy as np
 from ..compiled import CompiledProblem, compile
 from ..errors import InputError
 from ..history import History
-from ..result import Result, jsonable, write_json
+from ..result import Result, jsonable, value_line, write_json
 from ..sensitivity import root_sensitivities
 
 RESIDUAL_TOL = 1e-9  # max |r_i| for a point to count as a root
@@ -84,9 +84,9 @@ class RootResult(Result):
         how = "least-squares fallback" if self.fallback else "newton"
         lines = [f"{self.problem} [{how}]: {state}, |r| = {self.residual_norm:.3g} in {self.nit} iterations, "
                  f"{1e3 * self.wall_time:.1f} ms"]
-        lines.append("  x: " + ", ".join(f"{k} = {v:.6g}" for k, v in self.x.items()))
+        lines.append(value_line("x", self.x))
         if self.outputs:
-            lines.append("  outputs: " + ", ".join(f"{k} = {v:.6g}" for k, v in self.outputs.items()))
+            lines.append(value_line("outputs", self.outputs))
         if not self.success:
             lines.append(f"  message: {self.message}")
         return "\n".join(lines)

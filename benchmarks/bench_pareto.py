@@ -12,29 +12,14 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy.integrate import quad
 
 import optdesign as od
 from optdesign.drivers.pareto import hypervolume_min
+from problems import binh_korn
 
-REF = (140.0, 50.0)
-
-
-def bnh() -> od.Problem:
-    p = od.Problem("bnh", description="Binh-Korn constrained bi-objective test problem")
-    x = p.variable("x", 0.0, 5.0)
-    y = p.variable("y", 0.0, 3.0)
-    p.minimize(4 * x**2 + 4 * y**2, name="f1")
-    p.minimize((x - 5) ** 2 + (y - 5) ** 2, name="f2")
-    p.subject_to((x - 5) ** 2 + y**2 <= 25, name="c1")
-    p.subject_to((x - 8) ** 2 + (y + 3) ** 2 >= 7.7, name="c2")
-    return p
-
-
-def true_hypervolume() -> float:
-    seg1 = quad(lambda t: (REF[1] - 2 * (t - 5) ** 2) * 16 * t, 0.0, 3.0)[0]
-    seg2 = quad(lambda x: (REF[1] - (x - 5) ** 2 - 4) * 8 * x, 3.0, 5.0)[0]
-    return seg1 + seg2 + (REF[0] - 136.0) * (REF[1] - 4.0)
+REF = binh_korn.REF
+bnh = binh_korn.build
+true_hypervolume = binh_korn.true_hypervolume
 
 
 def _pymoo(points: int, generations: int, seed: int):

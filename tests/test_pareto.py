@@ -6,35 +6,15 @@ import random
 
 import numpy as np
 import pytest
-from scipy.integrate import quad
 
 import optdesign as od
 from optdesign.drivers.pareto import hypervolume_min, nondominated_mask
+from problems import binh_korn
 
 # -- Binh and Korn (1997), the standard constrained bi-objective test problem -----------------
-REF = (140.0, 50.0)
-
-
-def bnh():
-    p = od.Problem("bnh", description="Binh-Korn")
-    x = p.variable("x", 0.0, 5.0)
-    y = p.variable("y", 0.0, 3.0)
-    p.minimize(4 * x**2 + 4 * y**2, name="f1")
-    p.minimize((x - 5) ** 2 + (y - 5) ** 2, name="f2")
-    p.subject_to((x - 5) ** 2 + y**2 <= 25, name="c1")
-    p.subject_to((x - 8) ** 2 + (y + 3) ** 2 >= 7.7, name="c2")
-    p.output("r2", x**2 + y**2)
-    return p
-
-
-def bnh_true_hypervolume(ref=REF):
-    """The Pareto set is x = y in [0, 3], then y = 3, x in [3, 5] (f1 up to 136, f2 down to 4).
-
-    HV = integral over f1 of (ref2 - f2(f1)); each branch integrated in its own parameter.
-    """
-    seg1 = quad(lambda t: (ref[1] - 2 * (t - 5) ** 2) * 16 * t, 0.0, 3.0)[0]        # f1 = 8 t^2
-    seg2 = quad(lambda x: (ref[1] - (x - 5) ** 2 - 4) * 8 * x, 3.0, 5.0)[0]         # f1 = 4 x^2 + 36
-    return seg1 + seg2 + (ref[0] - 136.0) * (ref[1] - 4.0)
+REF = binh_korn.REF
+bnh = binh_korn.build
+bnh_true_hypervolume = binh_korn.true_hypervolume
 
 
 @pytest.fixture(scope="module")

@@ -164,7 +164,7 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
     t26 = {}
     for test, (dmax, L, v0, me_t) in TABLE_2_6.items():
         ev = cp.evaluate({"delta": dmax}, params={"v0": v0, "L": L})
-        root = od.solve_root(build(L=L, v0=v0), sensitivities=False)
+        root = od.solve_root(cp, params={"L": L, "v0": v0}, sensitivities=False)  # compiled once
         t26[test] = {"delta_max_mm": 1000 * dmax, "L": L, "v0": v0, "m_e": ev["outputs"]["m_e"], "thesis": me_t,
                      "chart_delta_mm": 1000 * root.x["delta"], "chart_m_e": root.outputs["m_e"]}
         note = "" if abs(ev["outputs"]["m_e"] / me_t - 1) <= 0.005 else (

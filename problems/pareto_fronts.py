@@ -196,13 +196,15 @@ def _passive(out: Path, quick: bool, rows, figures, summary):
 
     fronts, markers, info = {}, {}, {}
     thesis_g = sl.THESIS["accel_g"]
+    # k is a parameter of each problem: build and compile them once for both gears
+    passive_min, passive_stroke, bingham = sl.build_passive_ea(), sl.build_passive_ea_stroke(), sl.build_bingham()
     for gear, k, opt, full, mrea in (("baseline", K_BASELINE, "C", "D", "G"), ("optimum", K_OPTIMUM, "E", "F", "H")):
         p = build_passive_ea_front(k=k)
         fr = od.pareto(p, method="epsilon", points=100)  # 1 variable: ~1 ms per solve
         fr.save(out / f"passive_{gear}_epsilon")
-        c = od.solve(sl.build_passive_ea(k=k))                  # minimum acceleration (C/E)
-        d = od.solve_root(sl.build_passive_ea_stroke(k=k))      # full stroke (D/F)
-        g = od.solve_root(sl.build_bingham(k=k))                # MREA, optimum Bingham numbers (G/H)
+        c = od.solve(passive_min, params={"k": k})              # minimum acceleration (C/E)
+        d = od.solve_root(passive_stroke, params={"k": k})      # full stroke (D/F)
+        g = od.solve_root(bingham, params={"k": k})             # MREA, optimum Bingham numbers (G/H)
         pt_c = (c.outputs["x_peak"], c.outputs["accel_peak_g"])
         pt_d = (d.outputs["x_peak"], d.outputs["accel_peak_g"])
         pt_g = (0.200, g.outputs["accel_peak"] / GRAVITY)  # x(t_c) = -S by construction (Eq. 5.36)

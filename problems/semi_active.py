@@ -20,6 +20,7 @@ of Eqs. (6.6)/(6.7).
 """
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 
@@ -87,11 +88,17 @@ def build(k=sdof.TABLE_5_1["k_baseline"], m=sdof.TABLE_5_1["m"], c=sdof.TABLE_5_
     return p
 
 
+@functools.lru_cache(maxsize=1)
+def _bingham() -> od.Problem:
+    """The Chapter 5 root problem, built and compiled once for every inverse-model call."""
+    return sdof.build_bingham()
+
+
 def inverse_model(v0: float, design: str = "G", L: float = 1.0, model: str = "femm") -> dict:
     """Sink rate -> Bi_c, Bi_r -> yield forces -> currents, with the saturation status."""
     if design not in sdof.DESIGNS:
         raise od.InputError(f"design must be 'G' or 'H', got {design!r}")
-    r = od.solve_root(sdof.build_bingham(), params={**sdof.DESIGNS[design], "v0": v0, "L": L})
+    r = od.solve_root(_bingham(), params={**sdof.DESIGNS[design], "v0": v0, "L": L})
     if not r.success:
         return {"success": False, "message": r.message}
     fc, fr = r.outputs["Fy_c_damper"], r.outputs["Fy_r_damper"]

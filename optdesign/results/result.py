@@ -179,6 +179,9 @@ def results_from_arrays(cp, raws, F, G, Y, ratio, pvec, method, objective=0, X0=
     for i, raw in enumerate(raws):
         ok = bool(success[i])
         message = raw.status if ok else failure_message(cp, raw, F[i], G[i], viol_g[i], viol_x[i], bool(feasible[i]))
+        if ok and raw.curvature == "degenerate":
+            message += ("; degenerate: a first-order point whose second-order conditions do not decide (a flat "
+                        "optimum, or a stall where the gradient vanishes; method 'auto' tries IPOPT and SLSQP there)")
         out.append(Result(
             x=dict(zip(vn, xs[i])), f=fs[i][objective] if on else float("nan"), objectives=dict(zip(on, fs[i])),
             constraints=dict(zip(cn, gs[i])), outputs=dict(zip(yn, ys[i])), max_violation=float(max_violation[i]),

@@ -185,9 +185,14 @@ def _problem_from_spec(spec):
 
 
 def _compiled_from_spec(spec, scaling):
-    from . import compiled
+    import warnings
 
-    return compiled.compile(_problem_from_spec(spec), scaling=scaling)
+    from . import compiled
+    from .errors import NonSmoothWarning
+
+    with warnings.catch_warnings():  # the process that sent the problem has warned about it
+        warnings.simplefilter("ignore", NonSmoothWarning)
+        return compiled.compile(_problem_from_spec(spec), scaling=scaling)
 
 
 try:  # cloudpickle (shipped with dask) also sends functions defined in a script's __main__
@@ -294,10 +299,29 @@ def _run_chunk(token: str, payload: bytes | None, chunk: list) -> tuple[list, _U
     return out, None
 
 
-def chunks(n: int, workers: int, chunksize: int | None = None) -> list[range]:
-    """Split ``n`` units into contiguous chunks: about 8 per worker, at most :data:`MAX_CHUNK` units."""
+def chunks(n: int, workers: int, chunksize: int | None = None, groups=None) -> list[range]:
+    """Split ``n`` units into contiguous chunks: about 8 per worker, at most :data:`MAX_CHUNK` units.
+
+    ``groups`` (one key per unit) keeps units of one group in one chunk: a chunk ends only where
+    the key changes (a unit function that solves a block of starts at once says so with
+    ``fn.group(item)``).
+    """
     size = chunksize or max(1, min(MAX_CHUNK, math.ceil(n / (8 * max(1, workers)))))
-    return [range(a, min(a + size, n)) for a in range(0, n, size)]
+    if groups is None:
+        return [range(a, min(a + size, n)) for a in range(0, n, size)]
+    out, a = [], 0
+    while a < n:
+        b = min(a + size, n)
+        while b < n and groups[b] == groups[b - 1]:
+            b += 1
+        out.append(range(a, b))
+        a = b
+    return out
+
+
+def _groups(fn, items):
+    group = getattr(fn, "group", None)
+    return None if group is None else [group(item) for item in items]
 
 
 def _check_workers(workers, name: str) -> int:
@@ -443,7 +467,7 @@ class ProcessExecutor(SerialExecutor):
         pool = self._pool
         try:
             pending = {pool.executor.submit(_run_chunk, token, payload, [(i, items[i]) for i in c])
-                       for c in chunks(len(items), self.workers, self.chunksize)}
+                       for c in chunks(len(items), self.workers, self.chunksize, _groups(fn, items))}
         except (BrokenProcessPool, RuntimeError):  # a pool that broke (or was shut down) since its last map
             self._broken(pool)
             yield from self.map(fn, items, progress)
@@ -643,7 +667,7 @@ class DaskExecutor(SerialExecutor):
         token = _token(payload)
         if self.scheduler is None:
             self.start()
-        parts = chunks(len(items), self.workers or 1, self.chunksize)
+        parts = chunks(len(items), self.workers or 1, self.chunksize, _groups(fn, items))
         # While a local cluster starts, this process solves the last chunks itself (a unit's value
         # does not depend on where it runs); the cluster gets the rest once it is up.
         while parts and self._local is not None and self._local.starting():
@@ -656,7 +680,7 @@ class DaskExecutor(SerialExecutor):
             return
         client = self.client()
         if self.scheduler is not None:  # a cluster of unknown size: chunks for its workers
-            parts = chunks(len(items), self._n_workers(client), self.chunksize)
+            parts = chunks(len(items), self._n_workers(client), self.chunksize, _groups(fn, items))
         shared = client.scatter(payload, broadcast=True, hash=False)
         futures = [client.submit(_run_chunk, token, shared, [(i, items[i]) for i in c], pure=False) for c in parts]
         try:

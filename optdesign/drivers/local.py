@@ -1,26 +1,300 @@
-"""Local gradient-based solve: SQP (CasADi sqpmethod + qpOASES), IPOPT, or SciPy SLSQP."""
+"""Local gradient-based solves: ``auto`` (the default), SQP, IPOPT, or SciPy SLSQP.
+
+``method="auto"`` trusts a fast answer only when it is certified, and asks the other methods
+otherwise:
+
+1. **SQP** (CasADi's sqpmethod with qpOASES and exact Hessians) from the start. An answer is
+   *trusted* when it is feasible (every constraint side within its allowance), passes the
+   first-order (KKT) check and the second-order sufficient condition (:mod:`optdesign.certificate`:
+   a strict local minimum, e.g. a vertex with positive multipliers, or positive curvature on the
+   null space of the active constraints). Where SQP is reliable this costs only the certificate,
+   evaluated for a whole block of starts in one mapped call.
+2. A stop that is not trusted -- infeasible, not stationary, a saddle point, or degenerate (zero
+   curvature or weakly active bounds at a vanishing gradient: the product objective's stall) --
+   goes to **IPOPT** from the same start (its interior path keeps variables off their bounds; its
+   restoration phase finds feasible points SQP misses), then, still untrusted, to **SLSQP**
+   (SciPy, exact CasADi derivatives).
+3. The answer is the best of those tried (:func:`rank_key`): certified and feasible well inside
+   its allowance, then certified on the allowance's edge, then feasible, then the least violated;
+   the lower objective within each class.
+4. A saddle point that every method stopped at is left along the direction of negative
+   curvature the certificate found (SQP from a step both ways). An IPOPT or SLSQP answer is
+   *finished* by SQP with a convexified Hessian and a tight primal tolerance from where it
+   stands: an interior-point stop lands exactly on its active set, and an answer on the edge of
+   its tolerance is pulled inside.
+5. **A second opinion.** One start cannot tell a strict local minimum from the global one, and
+   SQP with an indefinite Hessian may send every start of a concave problem to the same vertex.
+   :func:`solve` therefore also asks IPOPT (finished) from the start of a trusted SQP answer and
+   keeps the better; a multistart asks once per distinct optimum SQP reached, from the first
+   start that reached it, and sends that optimum's starts to IPOPT only when the second opinion
+   was better (:func:`optdesign.drivers.multistart.second_opinions`). GA polishes, epsilon rows
+   and sweep points use steps 1-4.
+
+Starts are solved in fixed blocks of start indices (:class:`StartBlocks`): SQP runs a block in
+one call of a mapped solver, in a fresh solver memory, so a start's answer depends only on its
+block -- never on the executor, the order or where a study was resumed.
+"""
 from __future__ import annotations
 
-from ..compiled import METHODS, compile
+import math
+import time
+
+import numpy as np
+
+from ..certificate import CURVATURE, SADDLE, STRICT
+from ..compiled import BLOCK, METHODS, compile
 from ..errors import InputError
-from ..results import Result, result_from_raw
+from ..results import Result, failed_result
+from ..results.result import result_from_raw, results_from_raws
+
+#: what ``auto`` asks after SQP, in order, for a start whose SQP answer is not trusted
+AUTO_FALLBACKS = ("ipopt", "slsqp")
+
+
+def check_method(method: str) -> str:
+    if method not in METHODS:
+        raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    return method
+
+
+def trusted(raw) -> bool:
+    """Feasible well inside the allowance (:data:`EDGE`), first-order certified, a strict local minimum."""
+    return raw.feasible and raw.ratio <= EDGE and raw.certified and raw.curvature == CURVATURE[STRICT]
+
+
+def rank_key(raw, objective: int, sign: float) -> tuple:
+    """Sort key of answers: certified and feasible well inside the allowance (see :data:`EDGE`), then
+    certified and feasible on its edge, then feasible, then the least violated; the lower
+    objective (minimisation form) within each."""
+    value = math.inf
+    if raw.values is not None and len(raw.values[0]):
+        value = sign * float(raw.values[0][objective])
+        value = value if math.isfinite(value) else math.inf
+    if raw.feasible and raw.certified:
+        # an answer that holds only thanks to its tolerance ranks after one that holds outright
+        return (0 if raw.ratio <= EDGE else 1, value)
+    if raw.feasible:
+        return (2, value)
+    return (3, raw.ratio if math.isfinite(raw.ratio) else math.inf)
+
+
+def _best(cp, candidates, objective: int):
+    sign = float(cp.sign[objective])
+    return min(candidates, key=lambda r: rank_key(r, objective, sign))  # the first of equals: SQP's
+
+
+def better(cp, a, b, objective: int, rtol: float = 1e-6) -> bool:
+    """Whether raw answer ``a`` is certified, feasible and ranks before ``b`` (:func:`rank_key`), by
+    more than ``rtol`` (relative) where the objective decides."""
+    if not (a.feasible and a.certified and a.values is not None):
+        return False
+    s = float(cp.sign[objective])
+    ka, kb = rank_key(a, objective, s), rank_key(b, objective, s)
+    if ka[0] != kb[0]:
+        return ka[0] < kb[0]
+    return ka[1] < kb[1] - rtol * max(1.0, abs(kb[1]))
+
+
+#: an answer using more than this share of its feasibility allowance is pulled inside (see solve_starts)
+EDGE = 1e-3
+#: SQP options of the finish from a fallback's answer (see _finish)
+FINISH_OPTIONS = {"tol_pr": 1e-12, "convexify_strategy": "regularize"}
+
+
+#: the step (scaled variables, inf-norm) along a direction of negative curvature out of a saddle point
+ESCAPE_STEP = 0.1
+
+
+def _escape(cp, best, tried, objective, alone):
+    """Every method stopped at a saddle point (a start where the gradient vanishes): SQP again from a
+    step along the direction of negative curvature the certificate found, both ways."""
+    zl, zu = cp.z_bounds()
+    d = best.escape / max(float(np.max(np.abs(best.escape))), 1e-300)
+    for sign in (1.0, -1.0):
+        out = alone("sqp", x0=cp.to_user(np.clip(best.z + sign * ESCAPE_STEP * d, zl, zu)))
+        out.method = "sqp (escaping a saddle)"
+        tried.append(out)
+        if trusted(out) or better(cp, out, best, objective):
+            return out
+    return best
+
+
+def _finish(cp, best, tried, objective, alone):
+    """SQP from an IPOPT or SLSQP answer, with a tight primal tolerance: an interior-point stop
+    lands exactly on its active set, and an answer on the edge of its feasibility allowance is
+    pulled inside. The finished answer replaces ``best`` when it is certified, feasible, nearby
+    (1e-2, scaled) and, unless ``best`` sat on that edge, no worse (1e-6 relative)."""
+    # a convexified Hessian: from near an optimum the QP step stays near it (with an indefinite one,
+    # qpOASES may jump to another vertex)
+    pulled = alone("sqp", x0=best.x, options=FINISH_OPTIONS)
+    pulled.method = f"sqp finish of {best.method}"
+    tried.append(pulled)
+    if not (pulled.feasible and pulled.certified and pulled.ratio <= EDGE and np.max(np.abs(pulled.z - best.z)) <= 1e-2):
+        return best
+    s = float(cp.sign[objective])
+    fb, fp = s * float(best.values[0][objective]), s * float(pulled.values[0][objective])
+    if best.ratio > EDGE or not best.certified or fp <= fb + 1e-6 * max(1.0, abs(fb)):
+        pulled.method = f"{best.method} + sqp finish"
+        return pulled
+    return best
+
+
+def solve_starts(cp, X0, pvec, method: str, objective: int = 0, history: bool = False, epsilon_upper=None,
+                 batch: bool = True, second_opinion: bool = False) -> list:
+    """Raw solves (:class:`~optdesign.compiled.RawSolve`) from every start of ``X0`` with ``method``
+    (``auto``: see the module docstring). ``epsilon_upper``: one row of bounds per start, or None.
+
+    ``second_opinion`` (``auto``, :func:`solve`): IPOPT also from a start whose SQP answer is
+    trusted; its answer replaces SQP's when it is certified and better.
+    """
+    if method != "auto":
+        return cp.solve_block(X0, pvec, method, objective, history=history, epsilon_upper=epsilon_upper,
+                              batch=batch)
+    raws = cp.solve_block(X0, pvec, "sqp", objective, history=history, epsilon_upper=epsilon_upper, batch=batch)
+    for i, raw in enumerate(raws):
+        eps = None if epsilon_upper is None else [epsilon_upper[i]]
+
+        def alone(m, x0=X0[i], **kw):
+            return cp.solve_block([x0], pvec, m, objective, history=history, epsilon_upper=eps, batch=False, **kw)[0]
+
+        tried = [raw]
+
+        def other(m):
+            alt = alone(m)
+            tried.append(alt)
+            return _finish(cp, alt, tried, objective, alone) if alt.feasible else alt
+
+        if trusted(raw):
+            if not second_opinion:
+                raw.status = f"sqp: {raw.status}"
+                continue
+            opinion = other("ipopt")
+            best = opinion if better(cp, opinion, raw, objective) else raw
+            why = "second opinion"
+        else:
+            answers = [raw]
+            for alt_method in AUTO_FALLBACKS:
+                answers.append(other(alt_method))
+                if trusted(answers[-1]):
+                    break
+            best = _best(cp, answers, objective)
+            why = "infeasible" if not raw.feasible else ("not certified" if not raw.certified else raw.curvature)
+            why += " after sqp"
+        if best.curvature == CURVATURE[SADDLE] and best.escape is not None:
+            best = _escape(cp, best, tried, objective, alone)
+        trail = ", ".join(f"{r.method}: {r.status}" for r in tried)
+        best.status = f"sqp: {raw.status}" if best is raw else f"{best.method} ({why}; tried {trail})"
+        best.wall_time = sum(r.wall_time for r in tried)
+        best.nfev = -1 if any(r.nfev < 0 for r in tried) else sum(r.nfev for r in tried)
+        raws[i] = best
+    return raws
 
 
 class LocalSolve:
     """One local solve of a compiled problem from a start point, as a picklable executor unit:
-    ``x0 -> Result`` (a multistart's start, a GA individual's polish, an epsilon-constraint row)."""
+    ``x0 -> Result`` (a GA individual's polish, an epsilon-constraint row)."""
 
     def __init__(self, cp, pvec, method: str, objective: int, history: bool = False):
         self.cp, self.pvec, self.method, self.objective, self.history = cp, pvec, method, objective, history
 
     def __call__(self, x0, epsilon_upper=None, method: str | None = None) -> Result:
         method = method or self.method
-        raw = self.cp.solve_nlp(x0, self.pvec, method=method, objective=self.objective, history=self.history,
-                                epsilon_upper=epsilon_upper)
+        eps = None if epsilon_upper is None else [epsilon_upper]
+        raw = solve_starts(self.cp, [x0], self.pvec, method, self.objective, self.history, eps, batch=False)[0]
         return result_from_raw(self.cp, raw, self.pvec, method, self.objective, x0=x0)
 
 
-def solve(problem, x0=None, method: str = "sqp", params: dict | None = None, objective=0,
+class SecondOpinion(LocalSolve):
+    """IPOPT from a start, finished by SQP (see :func:`_finish`), as a picklable executor unit:
+    ``x0 -> Result`` (``auto``'s check of an optimum SQP reached, in a multistart)."""
+
+    def __init__(self, cp, pvec, objective: int, history: bool = False):
+        super().__init__(cp, pvec, "auto", objective, history)
+
+    def __call__(self, x0) -> Result:
+        cp = self.cp
+
+        def alone(m, x0=x0, **kw):
+            return cp.solve_block([x0], self.pvec, m, self.objective, history=self.history, batch=False, **kw)[0]
+
+        first = alone("ipopt")
+        raw = _finish(cp, first, [first], self.objective, alone) if first.feasible else first
+        if self.history and raw is not first:  # the path to the answer: IPOPT's iterations, then the finish's
+            rows = [dict(r) for r in first.history] + [dict(r, iteration=r["iteration"] + len(first.history))
+                                                        for r in raw.history]
+            raw.history = rows
+        return result_from_raw(cp, raw, self.pvec, "auto", self.objective, x0=x0)
+
+
+class UnitFailure:
+    """What a start returns instead of raising: its one-line error and the placeholder run."""
+
+    def __init__(self, message: str, result: Result):
+        self.message, self.result = message, result
+
+    def __repr__(self) -> str:
+        return f"UnitFailure({self.message!r})"
+
+
+class StartBlocks:
+    """Starts solved in fixed blocks of :data:`~optdesign.compiled.BLOCK` start indices, as a
+    picklable executor unit: ``i -> Result`` of start ``i`` (or a :class:`UnitFailure`).
+
+    The first call for any start of a block solves the whole block (one mapped solver call)
+    and keeps its answers until every start of the block was asked for, so the executor may ask
+    for the starts one by one, in any order, in any process: start ``i``'s answer is that of
+    block ``i // BLOCK`` solved alone. ``epsilon`` holds one row of epsilon bounds per start.
+    """
+
+    def __init__(self, cp, pvec, method: str, objective: int, points, epsilon=None, block: int = BLOCK):
+        self.cp, self.pvec, self.method, self.objective = cp, np.asarray(pvec, float), method, objective
+        self.points = np.asarray(points, float)
+        self.epsilon = None if epsilon is None else np.asarray(epsilon, float)
+        self.block = int(block)
+        self._cache: dict[int, list] = {}
+
+    def __getstate__(self):
+        state = dict(vars(self))
+        state["_cache"] = {}
+        return state
+
+    def group(self, i: int) -> int:
+        """The block of start ``i`` (executors keep a block's starts in one chunk)."""
+        return int(i) // self.block
+
+    def __call__(self, i):
+        b = self.group(i)
+        if b not in self._cache:
+            lo, hi = b * self.block, min((b + 1) * self.block, len(self.points))
+            self._cache[b] = [self.solve(lo, hi), set(range(lo, hi))]
+        values, left = self._cache[b]
+        left.discard(int(i))
+        if not left:
+            del self._cache[b]
+        return values[int(i) - b * self.block]
+
+    def solve(self, lo: int, hi: int) -> list:
+        """Results of starts ``lo..hi-1`` (one block)."""
+        cp, X0 = self.cp, self.points[lo:hi]
+        eps = None if self.epsilon is None else self.epsilon[lo:hi]
+        try:
+            raws = solve_starts(cp, X0, self.pvec, self.method, self.objective, epsilon_upper=eps)
+        except Exception:  # noqa: BLE001 - one bad start must not end the block: solve them one by one
+            return [self._alone(i) for i in range(lo, hi)]
+        return results_from_raws(cp, raws, self.pvec, self.method, self.objective, X0)
+
+    def _alone(self, i: int):
+        eps = None if self.epsilon is None else self.epsilon[i:i + 1]
+        try:
+            raw = solve_starts(self.cp, self.points[i:i + 1], self.pvec, self.method, self.objective,
+                               epsilon_upper=eps, batch=False)[0]
+            return result_from_raw(self.cp, raw, self.pvec, self.method, self.objective, x0=self.points[i])
+        except Exception as exc:  # noqa: BLE001 - a failing model evaluation must not end the study
+            message = " ".join(f"{type(exc).__name__}: {exc}".split())[:500]
+            return UnitFailure(message, failed_result(self.cp, self.points[i], message, self.method, self.pvec))
+
+
+def solve(problem, x0=None, method: str = "auto", params: dict | None = None, objective=0,
           history: bool = True, verbose: bool = False, options: dict | None = None,
           scaling: bool = True) -> Result:
     """Solve a design problem from one start point.
@@ -30,28 +304,41 @@ def solve(problem, x0=None, method: str = "sqp", params: dict | None = None, obj
     problem : Problem or CompiledProblem
     x0 : dict or sequence, optional
         Start point in user units; default the centre of the bounds.
-    method : {"sqp", "ipopt", "slsqp"}
-        ``sqp`` is CasADi's sqpmethod with qpOASES and exact Hessians; ``slsqp`` is SciPy's
-        SLSQP fed exact CasADi gradients.
+    method : {"auto", "sqp", "ipopt", "slsqp"}
+        ``auto`` (default) is SQP, checked by a first- and second-order certificate, falling
+        back to IPOPT and then SLSQP from the same start when SQP's answer is not trusted (see
+        :mod:`optdesign.drivers.local`). ``sqp`` is CasADi's sqpmethod with qpOASES and exact
+        Hessians; ``slsqp`` is SciPy's SLSQP fed exact CasADi gradients.
     params : dict, optional
         Parameter values overriding the declared defaults (no rebuild).
     objective : int or str
         Which objective to optimise when several are declared.
     history : bool
         Record the iteration history (objective, violation, step, x per iteration).
+    verbose : bool
+        Show the solver's own output (``sqp``, ``ipopt``).
+    options : dict, optional
+        CasADi options of the solver (``sqp`` or ``ipopt`` only).
     scaling : bool
         Solve the scaled NLP (default). ``False`` solves in raw units.
 
     Returns
     -------
     Result
+        ``success`` only for a feasible, certified answer; ``message`` says otherwise why not.
     """
-    if method not in METHODS:
-        raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    check_method(method)
+    if options and method not in ("sqp", "ipopt"):
+        raise InputError(f"options= are CasADi options of method 'sqp' or 'ipopt', not of {method!r}")
     cp = compile(problem, scaling=scaling)
     idx = cp.check_objective(objective)
     pvec = cp.param_vector(params)
     start = cp.reference_x if x0 is None else cp.x_vector(x0)
-    raw = cp.solve_nlp(start, pvec, method=method, objective=idx, history=history, verbose=verbose,
-                       options=options)
+    t0 = time.perf_counter()
+    if method == "auto" or not (verbose or options):
+        raw = solve_starts(cp, [start], pvec, method, idx, history, batch=False, second_opinion=True)[0]
+    else:
+        raw = cp.solve_nlp(start, pvec, method=method, objective=idx, history=history, verbose=verbose,
+                           options=options)
+    raw.wall_time = max(raw.wall_time, time.perf_counter() - t0) if method == "auto" else raw.wall_time
     return result_from_raw(cp, raw, pvec, method, idx, x0=start)

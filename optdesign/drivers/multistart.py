@@ -15,13 +15,13 @@ import time
 
 import numpy as np
 
-from ..compiled import METHODS, CompiledProblem, compile
+from ..compiled import CompiledProblem, compile
 from ..errors import InputError
-from ..results import MultistartResult, Optimum, Result, failed_result
+from ..results import MultistartResult, Optimum, Result
 from ..run import Run
 from ..sampling import SAMPLERS, sample_box
 from ..study import digest
-from .local import LocalSolve, solve
+from .local import EDGE, LocalSolve, SecondOpinion, StartBlocks, UnitFailure, check_method
 
 
 def start_points(cp: CompiledProblem, starts, sampler: str = "lhs", seed=0) -> np.ndarray:
@@ -45,53 +45,117 @@ def start_points(cp: CompiledProblem, starts, sampler: str = "lhs", seed=0) -> n
 
 def cluster_optima(cp: CompiledProblem, runs: list[Result], tol_x: float = 1e-3, tol_f: float = 1e-4,
                    objective: int = 0) -> list[Optimum]:
-    """Group converged runs into distinct optima (scaled-x inf-norm and relative f), best first."""
+    """Group the successful (converged, feasible, certified) runs into distinct optima, best first.
+
+    Two runs are one optimum when their scaled x differ by at most ``tol_x`` (inf-norm) and
+    their objectives by at most ``tol_f`` relative; each optimum is represented by its best run
+    and collects every run within tolerance of it that no better optimum took.
+    """
     sign = -1.0 if cp.senses and cp.senses[objective] == "max" else 1.0
-    order = sorted((i for i, r in enumerate(runs) if r.status and np.isfinite(r.f)),
-                   key=lambda i: (not runs[i].feasible, sign * runs[i].f))
-    reps: list[tuple[np.ndarray, float, bool, list[int]]] = []
-    for i in order:
-        r = runs[i]
-        if not (r.success or (r.feasible and r.nit > 0)):
-            continue
-        z = cp.to_scaled(cp.x_vector(r.x))
-        for rz, rf, rfeas, members in reps:
-            if rfeas == r.feasible and np.max(np.abs(rz - z)) <= tol_x and abs(rf - r.f) <= tol_f * max(1.0, abs(rf)):
-                members.append(i)
-                break
-        else:
-            reps.append((z, r.f, r.feasible, [i]))
-    return [Optimum(x=runs[m[0]].x, f=f, feasible=feas, count=len(m), starts=sorted(m)) for _, f, feas, m in reps]
+    ok = [i for i, r in enumerate(runs) if r.success and np.isfinite(r.f)]
+    if not ok:
+        return []
+    f = np.array([sign * runs[i].f for i in ok])
+    order = np.array(ok)[np.argsort(f, kind="stable")]
+    fs = np.array([runs[i].f for i in order])
+    Z = cp.to_scaled(np.array([list(runs[i].x.values()) for i in order], float))  # x is keyed in variable order
+    free = np.ones(len(order), bool)
+    optima = []
+    while free.any():
+        k = int(np.argmax(free))  # the best unassigned run starts a new optimum
+        near = free & (np.max(np.abs(Z - Z[k]), axis=1) <= tol_x) & (np.abs(fs - fs[k]) <= tol_f * max(1.0, abs(fs[k])))
+        members = sorted(int(i) for i in order[near])
+        free &= ~near
+        r = runs[int(order[k])]
+        optima.append(Optimum(x=r.x, f=r.f, feasible=True, count=len(members), starts=members))
+    return optima
 
 
 def pick_best(cp: CompiledProblem, runs: list[Result], objective: int = 0) -> Result:
-    """Best successful run in the declared sense, else the least violated one."""
+    """Best successful run in the declared sense (one well inside its feasibility allowance before one
+    on its edge, see :data:`optdesign.drivers.local.EDGE`); else the best feasible one; else the one with the
+    smallest scaled violation (each constraint's violation over its scale, see
+    :meth:`~optdesign.compiled.CompiledProblem.scaled_violation`)."""
     sign = -1.0 if cp.senses and cp.senses[objective] == "max" else 1.0
     ok = [r for r in runs if r.success]
     if ok:
-        return min(ok, key=lambda r: sign * r.f)
-    return min(runs, key=lambda r: (r.max_violation, sign * r.f if np.isfinite(r.f) else np.inf))
+        # as auto ranks a start's answers: one that holds only thanks to its tolerance comes after
+        G = np.array([list(r.constraints.values()) for r in ok], float).reshape(len(ok), -1)
+        X = np.array([list(r.x.values()) for r in ok], float)
+        edge = cp.violation_ratio(G, X) > EDGE
+        return ok[min(range(len(ok)), key=lambda k: (bool(edge[k]), sign * ok[k].f))]
+    feasible = [r for r in runs if r.feasible and np.isfinite(r.f)]
+    if feasible:
+        return min(feasible, key=lambda r: sign * r.f)
+
+    def violation(r):
+        g = np.array([r.constraints[n] for n in cp.constraint_names], float)
+        x = np.array([r.x[n] for n in cp.variable_names], float)
+        v = float(cp.scaled_violation(g, x)[0])
+        return (v if np.isfinite(v) else np.inf, sign * r.f if np.isfinite(r.f) else np.inf)
+
+    return min(runs, key=violation)
 
 
-class UnitFailure:
-    """What a start returns instead of raising: its one-line error and the placeholder run."""
+def second_opinions(run, cp, pvec, objective, points, runs, optima, tol_x, tol_f):
+    """``auto``'s check of SQP's optima: IPOPT from the first start that reached each distinct
+    optimum; where it finds a better certified point, every start of that optimum is solved by
+    IPOPT too and keeps the better answer. Returns the runs, their optima (re-clustered) and the
+    indices of the runs a second opinion replaced.
 
-    def __init__(self, message: str, result: Result):
-        self.message, self.result = message, result
+    One start cannot tell a strict local minimum from the global one; many starts can, but SQP
+    with an indefinite Hessian may send all of them to the same vertex (a concave objective over
+    a polytope), so each basin SQP found gets one other opinion.
+    """
+    sign = float(cp.sign[objective])
+    unit = SecondOpinion(cp, pvec, objective)
+    reps = [o.starts[0] for o in optima]
+    checks = run.map(unit, [points[i] for i in reps])
 
-    def __repr__(self) -> str:
-        return f"UnitFailure({self.message!r})"
+    def gain(new, old):
+        if not new.success:
+            return False
+        edge_new, edge_old = _on_edge(cp, new), _on_edge(cp, old)
+        if edge_new != edge_old:
+            return edge_old
+        return sign * new.f < sign * old.f - tol_f * max(1.0, abs(old.f))
+
+    runs = list(runs)
+    redo, changed = [], set()
+    for o, i, alt in zip(optima, reps, checks):
+        if gain(alt, runs[i]):
+            runs[i] = _relabel(alt, runs[i])
+            changed.add(i)
+            redo += [k for k in o.starts if k != i]
+    if redo:
+        for k, alt in zip(redo, run.map(unit, [points[k] for k in redo])):
+            if gain(alt, runs[k]) or not runs[k].success and alt.success:
+                runs[k] = _relabel(alt, runs[k])
+                changed.add(k)
+    return runs, cluster_optima(cp, runs, tol_x, tol_f, objective), changed
 
 
-class _StartUnit(LocalSolve):
-    """One start of a multistart (picklable: the executors ship the compiled problem by reference)."""
+def _same(cp, a: Result, b: Result, tol_x: float, tol_f: float) -> bool:
+    """Whether two runs reached the same optimum (as :func:`cluster_optima` judges it)."""
+    if a.success != b.success or not (np.isfinite(a.f) and np.isfinite(b.f)):
+        return a.success == b.success and not b.success
+    za = cp.to_scaled(np.array([a.x[n] for n in cp.variable_names]))
+    zb = cp.to_scaled(np.array([b.x[n] for n in cp.variable_names]))
+    return bool(np.max(np.abs(za - zb)) <= tol_x and abs(a.f - b.f) <= tol_f * max(1.0, abs(b.f)))
 
-    def __call__(self, x0):
-        try:
-            return super().__call__(x0)
-        except Exception as exc:  # a failing model evaluation must not end the study
-            message = " ".join(f"{type(exc).__name__}: {exc}".split())[:500]
-            return UnitFailure(message, failed_result(self.cp, x0, message, self.method, self.pvec))
+
+def _on_edge(cp, r: Result) -> bool:
+    """Whether a run holds only thanks to its feasibility tolerance (see :data:`EDGE`)."""
+    g = np.array([r.constraints[n] for n in cp.constraint_names], float)
+    x = np.array([r.x[n] for n in cp.variable_names], float)
+    return bool(cp.violation_ratio(g, x)[0] > EDGE)
+
+
+def _relabel(alt: Result, sqp: Result) -> Result:
+    alt.status = f"ipopt (second opinion on sqp's optimum {sqp.f:.6g}): {alt.status}"
+    if alt.success:
+        alt.message = alt.status
+    return alt
 
 
 def _start_record(cp, x0, value) -> dict:
@@ -109,7 +173,7 @@ def _start_from_record(index, record):
 
 
 def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=None, resume: bool = False,
-               method: str = "sqp", params: dict | None = None, objective=0, tol_x: float = 1e-3,
+               method: str = "auto", params: dict | None = None, objective=0, tol_x: float = 1e-3,
                tol_f: float = 1e-4, history: bool = True, progress: bool | None = None,
                workers: int | None = None, scheduler: str | None = None) -> MultistartResult:
     """Local solves from many start points; cluster the answers into distinct optima.
@@ -133,7 +197,10 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
         Worker processes of the ``process`` executor or of a local Dask cluster.
     scheduler : str, optional
         Address of a running Dask scheduler (implies ``executor="dask"``).
-    method : {"sqp", "ipopt", "slsqp"}
+    method : {"auto", "sqp", "ipopt", "slsqp"}
+        See :func:`optdesign.solve`. Starts are solved in fixed blocks of start indices, SQP's
+        in one mapped solver call per block; ``auto`` sends only the starts whose SQP answer it
+        does not trust on to IPOPT and SLSQP.
     tol_x, tol_f : float
         Two runs are the same optimum when their scaled x differ by at most ``tol_x`` (inf-norm)
         and their objectives by at most ``tol_f`` relative.
@@ -143,16 +210,17 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
     Returns
     -------
     MultistartResult
-        ``resumed`` counts the starts that were already in the store; ``failures`` lists the
-        starts whose solve raised (index and message).
+        ``optima`` cluster the successful runs; ``converged_to_best`` counts the successful runs
+        (converged, feasible, certified) that reached the best optimum; ``resumed`` counts the
+        starts that were already in the store; ``failures`` lists the starts whose solve raised
+        (index and message).
 
     Raises
     ------
     StudyInterrupted
         On Ctrl-C, after the finished starts are stored (a ``KeyboardInterrupt`` subclass).
     """
-    if method not in METHODS:
-        raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    check_method(method)
     if isinstance(sampler, str) and sampler not in SAMPLERS:
         raise InputError(f"unknown sampler {sampler!r}; choose one of {', '.join(SAMPLERS)} or pass a list of points")
     cp = compile(problem)
@@ -167,16 +235,27 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
     with Run(cp, "multistart", seed=seed, options=options, store=store, resume=resume, executor=executor,
              workers=workers, scheduler=scheduler, kind="start", total=n, progress=progress,
              require_seed=True) as run:
-        values = run.map_units("start", _StartUnit(cp, pvec, method, idx), list(points),
+        values = run.map_units("start", StartBlocks(cp, pvec, method, idx, points), list(range(n)),
                                save=lambda i, value: _start_record(cp, points[i], value), load=_start_from_record,
                                desc=f"multistart {cp.name}")
         runs = [v.result if isinstance(v, UnitFailure) else v for v in values]
         failures = [{"start": i, "error": v.message} for i, v in enumerate(values) if isinstance(v, UnitFailure)]
         optima = cluster_optima(cp, runs, tol_x, tol_f, idx)
+        opinions = set()
+        if method == "auto" and optima:
+            runs, optima, opinions = second_opinions(run, cp, pvec, idx, points, runs, optima, tol_x, tol_f)
         best = pick_best(cp, runs, idx)
         best_index = next(i for i, r in enumerate(runs) if r is best)
         if history and best.status != "error":
-            best = solve(cp, x0=points[best_index], method=method, params=params, objective=idx, history=True)
+            # the best start again, alone, the same way, with its iteration history (kept when it is the same answer)
+            unit = SecondOpinion(cp, pvec, idx, history=True) if best_index in opinions else \
+                LocalSolve(cp, pvec, method, idx, history=True)
+            again = unit(points[best_index])
+            if best_index in opinions:
+                again.status = best.status
+                again.message = best.message if again.success else again.message
+            if _same(cp, again, best, tol_x, tol_f):
+                best = again
             if len(best.history):
                 run.record_iterations("start", best_index, best.history.rows)
         converged = next((o.count for o in optima if best_index in o.starts), 0)

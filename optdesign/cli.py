@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import logging
 import math
+import os
 import sys
 import time
 import warnings
@@ -402,6 +403,9 @@ def main(argv=None) -> int:
     except StudyInterrupted as exc:
         print(f"optdesign: {exc.message}", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (optdesign list | head): not an error of ours
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # Python's flush at exit stays quiet
+        return 0
     except KeyboardInterrupt:
         store = getattr(args, "store", None)
         hint = f"; completed work is in {store}: rerun with --resume to continue" if store else ""

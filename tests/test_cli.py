@@ -177,3 +177,13 @@ def test_ga_seeds_runs_the_table_4_5_study(tmp_path):
     assert (out / "ga_study.csv").exists()
     bad = run("ga", "mrea-bifold", "--seeds", "0,1", "--polish", "none")
     assert bad.returncode == 2 and "--polish none" in bad.stderr
+
+
+def test_a_closed_pipe_is_not_an_error():
+    """``optdesign list | head -1``: the reader leaves early; no internal error, exit 0."""
+    import subprocess
+    import sys
+
+    done = subprocess.run(f"'{sys.executable}' -m optdesign.cli list | head -1", shell=True,
+                          capture_output=True, text=True, timeout=120)
+    assert done.stdout.count("\n") == 1 and done.stderr == "", done.stderr

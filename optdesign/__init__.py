@@ -18,7 +18,7 @@ from .drivers.roots import solve_root
 from .drivers.sweep import sweep
 from .drivers.surrogate import SurrogateSpec, surrogate_optimize
 from . import doe, kriging, rsm, simulators
-from .report import printed_precision, reproduction, row
+from .report import printed_precision, reproduction, row, widen
 
 from .version import __version__  # its own module: the study store reads it without importing the package
 
@@ -28,7 +28,7 @@ __all__ = [
     "solve", "multistart", "genetic", "genetic_study", "GeneticResult", "GeneticStudy", "pareto", "ParetoFront",
     "solve_root", "RootResult", "sweep", "SweepResult", "SurrogateSpec", "SurrogateResult", "surrogate_optimize",
     "doe", "kriging", "rsm", "simulators", "__version__",
-    "row", "reproduction", "printed_precision",
+    "row", "reproduction", "printed_precision", "widen",
 ]
 
 

@@ -12,7 +12,8 @@ about the model, listed at the top of the report).
 
 Every row has a kind (:data:`KINDS`); only ``reproduction`` rows, independent predictions of
 printed numbers, count toward the headline. A row's tolerance follows from the printed digits of
-the thesis value unless it states another basis.
+the thesis value unless it states another basis; a reproduction looser than its print states the
+computed amount and its source in the thesis (:func:`widen`).
 """
 from __future__ import annotations
 
@@ -92,6 +93,11 @@ COLUMNS = ["source", "quantity", "kind", "thesis", "reference", "ours", "differe
            "tolerance_basis", "status", "basis", "note"]
 
 _NUMBER = re.compile(r"^[+-]?(\d+)(?:\.(\d*))?(?:[eE]([+-]?\d+))?$")
+_FLOAT = r"[0-9]*\.?[0-9]+(?:e[+-]?[0-9]+)?"
+#: how the basis of a tolerance looser than the print states its computed amount (see :func:`widen`)
+COMPUTED_AMOUNT = re.compile(rf"\(±({_FLOAT}) (beyond the print's ±{_FLOAT}|in all)\)")
+#: a place in the thesis: the source a computed basis cites
+THESIS_SOURCE = re.compile(r"\b(?:Tables?|Eqs?\.|Secs?\.|Figs?\.)\s*\(?\d")
 
 
 def printed_precision(text: str) -> float:
@@ -102,6 +108,52 @@ def printed_precision(text: str) -> float:
         raise InputError(f"a thesis value is the number as printed, e.g. '6.84' or '3.305e12'; got {text!r}")
     decimals = len(m.group(2) or "")
     return 0.5 * 10.0 ** (int(m.group(3) or 0) - decimals)
+
+
+def widen(printed: str, how: str, *, by: float | None = None, to: float | None = None) -> dict:
+    """The ``tolerance`` and ``why`` of a :func:`row` looser than its print by a computed amount.
+
+    Parameters
+    ----------
+    printed : str
+        The thesis value as printed.
+    how : str
+        What was computed, citing its source in the thesis (a Table, Eq., Sec. or Fig.), e.g. "the
+        rounding of Table 5.3's Bi° (+-5e-5) times the field-off force".
+    by, to : float
+        Exactly one: ``by`` is added to half a unit of the last printed digit (a rounded input carried
+        through the model, the spread of a fit over the samples the text allows); ``to`` is the whole
+        tolerance (a model error the thesis states for this comparison).
+
+    Returns ``{"tolerance": ..., "why": ...}`` to pass on as ``**widen(...)``; the ``why`` ends with the
+    amount, "(±a beyond the print's ±h)" or "(±t in all)", which :func:`row` checks against the tolerance.
+    """
+    if (by is None) == (to is None):
+        raise InputError("widen: give the computed amount as by= (added to the print) or to= (the whole tolerance)")
+    amount = float(by if to is None else to)
+    if not (math.isfinite(amount) and amount >= 0):
+        raise InputError(f"widen: the computed amount must be finite and >= 0, got {amount!r}")
+    if not THESIS_SOURCE.search(how):
+        raise InputError(f"widen: say where in the thesis the basis comes from (a Table, Eq., Sec. or Fig.): {how!r}")
+    half = printed_precision(printed)
+    if to is None:
+        return {"tolerance": half + amount, "why": f"{how} (±{amount:.3g} beyond the print's ±{half:.3g})"}
+    return {"tolerance": amount, "why": f"{how} (±{amount:.3g} in all)"}
+
+
+def computed_basis_error(basis: str, tolerance: float, half: float) -> str:
+    """Why ``basis`` does not account for a ``tolerance`` looser than the print's ``half``: "" when it
+    states a computed amount (:func:`widen`) that gives this tolerance and cites the thesis."""
+    m = COMPUTED_AMOUNT.search(basis)
+    if not m:
+        return "it states no computed amount: build it with od.widen(printed, how, by=... or to=...)"
+    if not THESIS_SOURCE.search(basis):
+        return "it cites no source in the thesis (a Table, Eq., Sec. or Fig.)"
+    amount = float(m.group(1))
+    expected = half + amount if m.group(2).startswith("beyond") else amount
+    if abs(tolerance - expected) > 5e-3 * amount + 1e-12 * max(abs(tolerance), 1.0):
+        return f"its stated amount gives {expected:.6g}, not the tolerance {tolerance:.6g}"
+    return ""
 
 
 def row(source: str, quantity: str, thesis, ours, tolerance: float | None = None, *, kind: str = "reproduction",
@@ -122,8 +174,8 @@ def row(source: str, quantity: str, thesis, ours, tolerance: float | None = None
     tolerance : float, optional
         A tolerance other than the print's (absolute in the row's units, or relative to the
         compared value with ``relative=True``). A tolerance looser than the print needs ``why``: the
-        stated model error and its source (e.g. the thesis's own RSM-vs-FE error). A row without a
-        printed value needs both.
+        stated model error and its source (e.g. the thesis's own RSM-vs-FE error); for a reproduction
+        it is computed, with :func:`widen`. A row without a printed value needs both.
     kind : {"reproduction", "consistency", "calibration", "self-check"}
         ``reproduction``: an independent prediction of a printed number (the only kind that counts
         toward the headline). ``consistency``: holds by construction, an input read back, or a formula
@@ -167,6 +219,9 @@ def row(source: str, quantity: str, thesis, ours, tolerance: float | None = None
     if looser and not why.strip():
         raise InputError(f"row {source} / {quantity}: tolerance {tol:.6g} is looser than the print ({half:.6g}); "
                          "state why (the model error and its source)")
+    if looser and kind == "reproduction" and (problem := computed_basis_error(why, tol, half)):
+        raise InputError(f"row {source} / {quantity}: tolerance {tol:.6g} is looser than the print ({half:.6g}) "
+                         f"and its basis does not say how it was computed: {problem}")
     o = None if ours is None else float(ours)
     if target is None or o is None or not math.isfinite(o):
         status, diff, err = "open", None, None

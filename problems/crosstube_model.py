@@ -248,17 +248,22 @@ def _targets():
 
 
 def calibration_problem(energy: str = "tuned") -> od.Problem:
-    """Least squares on relative errors of the calibration targets, as an od.Problem."""
+    """Least squares on relative errors of the calibration targets, as an od.Problem.
+
+    Each Table 3.1 row's terms carry a weight parameter ``w1`` ... ``w10`` (default 1): weight 0 leaves the
+    row out without rebuilding (:func:`leave_one_out`).
+    """
     p = od.Problem(f"crosstube-calibration-{energy}", description="least-squares calibration of the "
                    "reduced-order crosstube model to the thesis's static and FE drop data")
     theta = {k: p.variable(k, lower=lo, upper=hi, unit=u, label=lab) for k, (lo, hi, _, u, lab) in THETA.items()}
     F = _response_function(energy)
     th = ca.vertcat(*theta_vector(theta))
     terms = []
-    for _, x, target in _targets():
+    for i, (source, x, target) in enumerate(_targets()):
+        w = 1.0 if i == 0 else p.parameter(f"w{i}", 1.0, label=f"weight of {source}")
         out = F(x=ca.DM(x), theta=th, cond=ca.DM([V0, LIFT, MASS, ME_FIXED]))
         for key in ("delta_max", "n_max", "SEA"):
-            terms.append(out[key] / target[key] - 1)
+            terms.append(w * (out[key] / target[key] - 1))
     static = bilinear_equivalent([BASELINE[k] for k in VARIABLES], theta)
     for key in ("Ke", "Ki", "dy"):
         terms.append(static[key] / BASELINE_STATIC[key] - 1)
@@ -298,6 +303,30 @@ def _calibrate(energy: str, starts: int, seed: int) -> dict:
         "hardening_tangent_ratio": hardening_tangent() / E_MOD,
         "starts": starts, "converged_to_best": ms.converged_to_best, "wall_time": ms.wall_time,
     }
+
+
+@functools.lru_cache(maxsize=2)
+def _leave_one_out(energy: str) -> tuple:
+    cal = _calibrate(energy, 8, 0)
+    cp = od.compile(calibration_problem(energy))
+    out = []
+    for i, (source, x, target) in enumerate(_targets()[1:], 1):   # the ten FE designs; the baseline anchors
+        fit = od.solve(cp, x0=cal["theta"], params={f"w{i}": 0.0}, history=False)
+        r = responses(dict(zip(VARIABLES, x)), {k: float(fit.x[k]) for k in THETA}, energy)
+        out.append((source, fit.success, {key: r[key] / target[key] - 1 for key in ("delta_max", "n_max", "SEA")}))
+    return tuple(out)
+
+
+def leave_one_out(energy: str = "tuned") -> dict:
+    """The model's prediction error at designs it was not fitted to: each Table 3.1 FE design left out of the
+    calibration in turn (warm-started from the full fit) and predicted by the refitted model.
+
+    Returns ``{"rows": [{source, success, error: {response: relative error}}], "max_abs_error": {response:
+    largest |error|}}``; ``max_abs_error`` is the model error the report carries into its predictions.
+    """
+    rows = [{"source": s, "success": ok, "error": dict(e)} for s, ok, e in _leave_one_out(str(energy))]
+    return {"rows": rows, "max_abs_error": {k: max(abs(r["error"][k]) for r in rows)
+                                            for k in ("delta_max", "n_max", "SEA")}}
 
 
 def calibration_rows(theta: dict, energy: str = "tuned") -> list[dict]:

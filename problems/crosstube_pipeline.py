@@ -25,7 +25,13 @@ THESIS_OPT_MM = crosstube_sea.THESIS["x_mm"]          # Table 3.2
 #: Sec. 3.7.1, as printed (%): R^2 and R^2-adj of the first-round quadratic fits
 THESIS_FITS = {"SEA": ("94.86", "88.86"), "delta_max": ("96.67", "92.78"), "n_max": ("99.88", "99.74")}
 TABLE_3_4 = {"Ke": "179113", "Ki": "47397"}           # N/m, the optimum gear (ABAQUS static test)
-#: Sec. 3.9, as printed: the optimum against the baseline, both ABAQUS
+TABLE_3_4_REDUCTION = {"Ke": "31.6", "Ki": "25.8"}    # %, the optimum gear's stiffness below the baseline's
+FIG_3_13_INTERCEPT = "13500"                          # N, the inelastic line F = 47397 delta + 13500 (Fig. 3.13)
+#: Eq. (3.30), the cubic fit of the optimum gear's static curve: delta^3, delta^2, delta coefficients [N/m^k]
+EQ_3_30 = ("691093", "-663521", "229377")
+FIG_3_13_RANGE = 0.35                                 # m, the deflection axis of Fig. 3.13 (the fit's range)
+#: Sec. 3.9, as printed: the optimum against the baseline, both ABAQUS; each percentage is computed from the
+#: rounded values the text prints beside it (e.g. "97.4 % ... (341 out of 350 mm)")
 SEC_3_9 = {"stroke_increase_mm": "84", "stroke_increase_pct": "32.7", "stroke_share_pct": "97.4",
            "accel_baseline": "21", "accel_optimum": "15.2", "accel_reduction_pct": "27.6",
            "n_reduction_pct": "18", "sea_increase_pct": "35"}
@@ -107,15 +113,26 @@ def _accuracy_why(key: str) -> str:
     return f"the calibrated model's stated accuracy, +-{100 * cm.ACCURACY[key]:g} % (crosstube_model.ACCURACY)"
 
 
-def _mass_why(mass: float) -> tuple[float, str]:
-    """Extra tolerance of a predicted mass: the rounding of the baseline's printed 9.06 kg carried through ell."""
-    extra = mass * 0.005 / 9.06
-    return extra, f"ell comes from the baseline's printed 9.06 kg; its rounding (+-0.005 kg) carries {extra:.4f} kg"
+def _loo_tolerance(printed: str, key: str, loo: dict) -> dict:
+    """A prediction of the reduced-order model at a design it was not fitted to: the model's largest
+    leave-one-out error over the ten FE designs of Table 3.1 (``crosstube_model.leave_one_out``)."""
+    err = loo["max_abs_error"][key]
+    return od.widen(printed, f"the reduced-order model's largest leave-one-out error of {key} over the ten FE "
+                             f"designs of Table 3.1, {100 * err:.1f} %", to=err * abs(float(printed)))
+
+
+#: the rounding of the baseline's printed 9.06 kg (Table 3.3), relative: it sets ell, so every mass and every
+#: mass coefficient carries it
+ELL_ROUNDING = 0.005 / 9.06
+
+
+def _ell_tolerance(printed: str, value: float) -> dict:
+    return od.widen(printed, "ell comes from the baseline's printed 9.06 kg (Table 3.3); its rounding (+-0.005 kg) "
+                             "carried through ell", by=abs(value) * ELL_ROUNDING)
 
 
 def _mass_row(source, quantity, printed: str, mass: float, **kw):
-    extra, why = _mass_why(mass)
-    return od.row(source, quantity, printed, mass, od.printed_precision(printed) + extra, why=why, unit="kg", **kw)
+    return od.row(source, quantity, printed, mass, **_ell_tolerance(printed, mass), unit="kg", **kw)
 
 
 def _calibration_rows(cal) -> list:
@@ -163,14 +180,16 @@ def _fit_rows(fits0, surfaces0) -> list:
         for term, value in printed.items():
             exact = key == "mass" and term in ("x1*x2", "x3*x4", "x2^2", "x4^2")
             rows.append(od.row(f"Eq. ({eq})", f"{key} coefficient of {term}", value, coef[term],
+                               **(_ell_tolerance(value, coef[term]) if exact else {}),
                                note="the first-round BBD fit to the " + (
                                    "exact tube mass rho ell pi sum(2 R t - t^2): 2 pi rho ell and -pi rho ell"
                                    if exact else "reduced-order simulator (x in metres)"),
-                               if_not_ok="" if exact and term in ("x1*x2", "x3*x4") else fit_note))
+                               if_not_ok=("Eq. (3.15)'s x2^2 coefficient is not half its x1*x2 one (25892.85): "
+                                          "the thesis fitted FE masses" if exact else fit_note)))
     return rows
 
 
-def _optimum_rows(res, sim, x_mm, t33) -> list:
+def _optimum_rows(res, sim, x_mm, t33, loo) -> list:
     """Tables 3.2-3.4: our pipeline's optimum; the simulator at the printed optimum (the FE column, Table 3.4)."""
     rows = [od.row("Table 3.2", "pipeline optimum x1", crosstube_sea.PRINTED["table_3_2"]["x_mm"][0], x_mm[0],
                    unit="mm", note="optimum of the calibrated reduced-order model, refined until verified"),
@@ -187,9 +206,9 @@ def _optimum_rows(res, sim, x_mm, t33) -> list:
                                   note="our surrogate at our optimum", if_not_ok="our optimum's x1 is "
                                   f"{x_mm[0]:.2f} mm against 37.6"))
         else:
-            rows.append(od.row("Table 3.3", f"optimum {key} meta-model", c["meta"], c["surrogate"], cm.ACCURACY[key],
-                               relative=True, why=_accuracy_why(key), unit=u, note="our surrogate at our optimum",
-                               if_not_ok="beyond the model's accuracy"))
+            rows.append(od.row("Table 3.3", f"optimum {key} meta-model", c["meta"], c["surrogate"],
+                               **_loo_tolerance(c["meta"], key, loo), unit=u, note="our surrogate at our optimum",
+                               if_not_ok="beyond the model's leave-one-out error"))
         if key == "mass":
             rows.append(_mass_row("Table 3.3", "mass at the printed optimum (FE model column)", c["fe"],
                                   c["at_thesis_optimum"], note="the tube formula at (37.6, 2.0, 30.0, 2.0) mm",
@@ -197,14 +216,31 @@ def _optimum_rows(res, sim, x_mm, t33) -> list:
                                             "6.795 kg)"))
         else:
             rows.append(od.row("Table 3.3", f"{key} at the printed optimum (FE model column)", c["fe"],
-                               c["at_thesis_optimum"], cm.ACCURACY[key], relative=True, why=_accuracy_why(key),
+                               c["at_thesis_optimum"], **_loo_tolerance(c["fe"], key, loo),
                                unit=u, note="reduced-order simulator at (37.6, 2.0, 30.0, 2.0) mm (ABAQUS in the "
-                                            "thesis)", if_not_ok="beyond the model's accuracy"))
-    bil = sim.bilinear(dict(zip(cm.VARIABLES, (v / 1000 for v in THESIS_OPT_MM))))
+                                            "thesis)", if_not_ok="beyond the model's leave-one-out error"))
+    x_opt = dict(zip(cm.VARIABLES, (v / 1000 for v in THESIS_OPT_MM)))
+    bil, base = sim.bilinear(x_opt), sim.bilinear(cm.BASELINE)
     rows += [od.row("Table 3.4", f"optimum gear {key}", TABLE_3_4[key], bil[key], unit="N/m",
                     note="the model's bilinear idealisation at the printed optimum (not a calibration target)",
                     if_not_ok="the baseline's static curve is fitted to 1.3 %; the optimum's is a prediction")
              for key in ("Ke", "Ki")]
+    rows += [od.row("Table 3.4", f"optimum gear {key} reduction from the baseline's", TABLE_3_4_REDUCTION[key],
+                    100 * (1 - bil[key] / base[key]), unit="%",
+                    note=f"the model's bilinear idealisations, {base[key]:.0f} -> {bil[key]:.0f} N/m",
+                    if_not_ok="in the model both stiffnesses scale with the tubes' second moments by one factor, "
+                              "so they drop alike; ABAQUS's inelastic stiffness drops less")
+             for key in ("Ke", "Ki")]
+    rows.append(od.row("Fig. 3.13", "intercept of the optimum gear's inelastic line", FIG_3_13_INTERCEPT,
+                       (bil["Ke"] - bil["Ki"]) * bil["dy"], unit="N", note="(Ke - Ki) delta_y of the model's bilinear "
+                       "idealisation at the printed optimum", if_not_ok="follows from Ke, Ki and delta_y"))
+    d = np.linspace(0.0, FIG_3_13_RANGE, 71)
+    cubic = np.linalg.lstsq(np.column_stack([d**3, d**2, d]), sim.static_curve(x_opt, d), rcond=None)[0]
+    rows += [od.row("Eq. (3.30)", f"optimum gear static curve, coefficient of delta^{3 - j}", EQ_3_30[j], cubic[j],
+                    unit=f"N/m^{3 - j}", note="least-squares cubic through 0 of the model's static curve at the printed "
+                    f"optimum over 0-{FIG_3_13_RANGE:g} m (the axis of Fig. 3.13; the thesis's fit range is not stated)",
+                    if_not_ok="the model's curve is piecewise linear (two bilinear tubes), ABAQUS's smooth")
+             for j in range(3)]
     return rows
 
 
@@ -221,24 +257,39 @@ def _sec_3_9_rows(sim) -> list:
     db, do = 1000 * base["delta_max"], 1000 * opt["delta_max"]
     ab, ao = accel(base), accel(opt)
     miss = "the reduced-order model (calibrated at the baseline, +-10-15 % on each response) does not resolve it"
+
+    def rounded(printed, f, inputs, text):   # the text's rounded inputs carried through its own formula f
+        spread = sum(abs(f(*(v + (h if j == i else 0.0) for j, (v, h) in enumerate(inputs)))
+                         - f(*(v - (h if j == i else 0.0) for j, (v, h) in enumerate(inputs)))) / 2
+                     for i in range(len(inputs)))
+        return od.widen(printed, f"the thesis computes it from {text} (Sec. 3.9, Table 3.3): their rounding "
+                                 "(half a unit each) carried through", by=spread)
+
+    d341, d257, a21, a152 = (341.0, 0.5), (257.0, 0.5), (21.0, 0.5), (15.2, 0.05)
     rows = [
         od.row("Sec. 3.9", "stroke increase, printed optimum over baseline", SEC_3_9["stroke_increase_mm"], do - db,
+               **rounded(SEC_3_9["stroke_increase_mm"], lambda a, b: a - b, [d341, d257], "341 - 257 mm"),
                unit="mm", note=f"simulator: {db:.1f} mm baseline, {do:.1f} mm optimum (ABAQUS 257 and 341)",
                if_not_ok=miss),
         od.row("Sec. 3.9", "stroke increase, printed optimum over baseline (relative)", SEC_3_9["stroke_increase_pct"],
-               100 * (do / db - 1), unit="%", if_not_ok=miss),
+               100 * (do / db - 1), **rounded(SEC_3_9["stroke_increase_pct"], lambda a, b: 100 * (a / b - 1),
+                                              [d341, d257], "341 and 257 mm"), unit="%", if_not_ok=miss),
         od.row("Sec. 3.9", "share of the 350 mm stroke used by the printed optimum", SEC_3_9["stroke_share_pct"],
-               100 * do / 350.0, unit="%", if_not_ok=miss),
+               100 * do / 350.0, **rounded(SEC_3_9["stroke_share_pct"], lambda a: 100 * a / 350.0, [d341],
+                                           "341 out of 350 mm"), unit="%", if_not_ok=miss),
         od.row("Sec. 3.9", "peak acceleration, baseline (Eq. 1.2 from n_max and m_e)", SEC_3_9["accel_baseline"], ab,
                unit="m/s^2", if_not_ok=miss),
         od.row("Sec. 3.9", "peak acceleration, printed optimum (Eq. 1.2 from n_max and m_e)", SEC_3_9["accel_optimum"],
                ao, unit="m/s^2", if_not_ok=miss),
-        od.row("Sec. 3.9", "peak acceleration reduction", SEC_3_9["accel_reduction_pct"], 100 * (1 - ao / ab), unit="%",
-               if_not_ok=miss),
+        od.row("Sec. 3.9", "peak acceleration reduction", SEC_3_9["accel_reduction_pct"], 100 * (1 - ao / ab),
+               **rounded(SEC_3_9["accel_reduction_pct"], lambda a, b: 100 * (1 - b / a), [a21, a152],
+                         "21 and 15.2 m/s^2"), unit="%", if_not_ok=miss),
         od.row("Sec. 3.9", "load factor reduction", SEC_3_9["n_reduction_pct"], 100 * (1 - opt["n_max"] / base["n_max"]),
-               unit="%", if_not_ok=miss),
-        od.row("Sec. 3.9", "SEA increase", SEC_3_9["sea_increase_pct"], 100 * (opt["SEA"] / base["SEA"] - 1), unit="%",
-               if_not_ok=miss),
+               **rounded(SEC_3_9["n_reduction_pct"], lambda a, b: 100 * (1 - b / a), [(2.68, 0.005), (2.20, 0.005)],
+                         "2.68 and 2.20 g"), unit="%", if_not_ok=miss),
+        od.row("Sec. 3.9", "SEA increase", SEC_3_9["sea_increase_pct"], 100 * (opt["SEA"] / base["SEA"] - 1),
+               **rounded(SEC_3_9["sea_increase_pct"], lambda a, b: 100 * (b / a - 1), [(702.0, 0.5), (948.0, 0.5)],
+                         "702 and 948 J/kg"), unit="%", if_not_ok=miss),
     ]
     return rows
 
@@ -249,6 +300,7 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     cal = cm.calibrate()
+    loo = cm.leave_one_out()
     cal_fixed = cm.calibrate("fixed")
     sim = cm.CrosstubeSimulator(cal["theta"])
     _, res = run_pipeline(cal, starts=20 if quick else 50)
@@ -274,7 +326,7 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
 
     acc = cm.ACCURACY
     rows = [*_calibration_rows(cal), *_fit_rows(fits0, res.round_surfaces[0]),
-            *_optimum_rows(res, sim, x_mm, t33), *_sec_3_9_rows(sim)]
+            *_optimum_rows(res, sim, x_mm, t33, loo), *_sec_3_9_rows(sim)]
     summary = {
         "calibration": {"rows": cal["rows"], "median_abs_error": cal["median_abs_error"], "theta": cal["theta"],
                         "rms": cal["rms"], "static": cal["static"], "eq_2_18_rms_rel": cal["eq_2_18_rms_rel"],

@@ -38,6 +38,8 @@ PRINTED = {
                   "delta_max": ("257.0", "350.0", "341.0"), "n_max": ("2.68", "2.12", "2.20")},
     "iterations": "4",                # Sec. 3.9 / Fig. 3.2: "converges ... in almost four iterations"
     "mass_reduction": "24.5",         # %, Sec. 3.9
+    "sea_increase": "34",             # %, Sec. 3.9: "the SEA increases by 34% from 702 J to 943 J" (meta-model)
+    "sea_text": "943",                # J/kg, Sec. 3.9: "the approximate RSM function computed the peak SEA as 943"
     "det_XtX": "3.305e12",            # Sec. 3.7.1, Minitab
     "rsm_error": (2.5, 13.0),         # %, Sec. 3.9: RSM against ABAQUS along Fig. 3.3
 }
@@ -152,7 +154,14 @@ def reproduce(out_dir, quick: bool = False) -> dict:
                note="CasADi's sqpmethod on the scaled problem; the thesis used MATLAB's SQP ('almost four iterations')",
                if_not_ok="the iteration count is the algorithm's, not the model's"),
         od.row("Table 3.3", "meta-model SEA", t33["SEA"][1], best.f, unit="J/kg",
-               if_not_ok=f"{best.f:.3f} rounds to {best.f:.1f}, as Table 3.2 prints; Table 3.3 prints 943.0"),
+               **od.widen(t33["SEA"][1], "Table 3.3 pads whole numbers with '.0' (its 702.0, 948.0, 257.0 and 341.0 "
+                          "are the 702 J/kg, 948 J/kg, 257 mm and 341 mm of Secs. 2.6 and 3.9); its 943.0 is the "
+                          f"{PRINTED['sea_text']} J/kg of Sec. 3.9, printed to the unit", to=od.printed_precision(
+                              PRINTED["sea_text"])),
+               note=f"{best.f:.3f} J/kg; Table 3.2 prints the same optimum as 943.1"),
+        od.row("Sec. 3.9", "SEA increase of the meta-model optimum over the baseline's 702 J/kg",
+               PRINTED["sea_increase"], 100 * (best.f / float(t33["SEA"][0]) - 1), unit="%",
+               note="the optimum of Eq. (3.14) against the baseline's ABAQUS SEA (Table 3.3)"),
         od.row("Table 3.3", "meta-model delta_max", t33["delta_max"][1], 1000 * o["delta"], unit="mm",
                kind="consistency", basis="the delta_max constraint (3.20) is active at the optimum"),
         od.row("Table 3.3", "meta-model n_max", t33["n_max"][1], o["n"], unit="g"),

@@ -51,6 +51,14 @@ TABLE_2_7 = {"limit load": (2.00, 15.85, "2.32"), "reserve energy": (2.44, 20.5,
 #: test: (release height mm, touchdown instant s), Section 2.6.2
 FREE_FALL = {"limit load": ("203.9", "0.20387"), "reserve energy": ("303.5", "0.24873")}
 THRESHOLDS_TEXT = {0.67: "0.91", 1.0: "1.076"}   # m/s, quoted in Section 2.6.1
+#: Section 2.6.2, ABAQUS: the peak C.G. deflections of the two certification drops [mm] and their deviation
+#: from Table 2.6 [%]; the accelerations from the slope of the springback velocity (Fig. 2.7) [m/s^2] and their
+#: errors against the ABAQUS peaks of Table 2.7 [%], the velocity-slope readings (v1, v2, t1, t2) behind them
+ABAQUS_PEAKS = {"limit load": ("248.5", "0.6"), "reserve energy": ("257", "1.9")}
+VELOCITY_SLOPES = {"limit load": ((0.81, -1.77, 0.456, 0.276), "14.3", "9.8"),
+                   "reserve energy": ((0.709, -2.253, 0.450, 0.300), "19.75", "3.7")}
+#: Section 2.6.3: the inelastic stiffness "63855 down from 261891 N/m (75.6 % drop)" (Fig. 2.3 prints 63885)
+STIFFNESS_DROP = ("63855", "75.6")
 #: Section 3.9 / Fig. 3.7: the optimum gear at 2.0 m/s, L = 2/3 "increases only by 5 mm above" 350 mm,
 #: "confirmed by ABAQUS and the effective mass is set equal to 1298 kg"
 OPTIMUM_LIMIT_LOAD = {"delta_mm": "355", "m_e": "1298"}
@@ -167,9 +175,16 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
     chart_why = (f"the thesis's own analytic-vs-ABAQUS difference, up to {100 * fe_error:.1f} % (Table 2.4, "
                  "Sec. 2.6.1): its charts are ABAQUS runs with tuned m_e, ours the analytic root")
 
-    def me_why(c):   # the chart's m_e tolerance: the deflection's model error carried through Eq. (2.4)
-        return (f"the {100 * fe_error:.1f} % deflection error carried through Eq. (2.4): "
-                f"|dm_e/d delta| x {100 * fe_error:.1f} % of delta = {c['chart_m_e_tol']:.1f} kg")
+    def chart_tol(printed):   # a deflection of the analytic model against an ABAQUS one
+        return od.widen(printed, chart_why, to=fe_error * abs(float(printed)))
+
+    def me_tol(printed, c):   # the chart's m_e tolerance: the deflection's model error carried through Eq. (2.4)
+        return od.widen(printed, f"the {100 * fe_error:.1f} % deflection error of Table 2.4 carried through "
+                                 f"Eq. (2.4): |dm_e/d delta| x {100 * fe_error:.1f} % of delta", to=c["chart_m_e_tol"])
+
+    def carried(printed, c, key, what):   # the deflection error carried through F(delta) into A_y or n
+        return od.widen(printed, f"the {100 * fe_error:.1f} % deflection error of Table 2.4 carried through "
+                                 f"{what}: the largest change over delta (1 +- {fe_error:.3f})", by=c[key])
 
     rows = [
         *(od.row("Table 2.4", f"delta analytical v0={c['v0']:g} m={c['m']} L={c['L']:g}", c["thesis_mm"],
@@ -187,11 +202,36 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
                    if_not_ok=f"the printed m_e corresponds to {c['delta_for_thesis_mm']:.1f} mm in Eq. (2.4)"),
             # Table 2.6 was read off Figs. 2.4/2.5 (ABAQUS with tuned m_e); ours is the analytic chart.
             od.row("Figs. 2.4/2.5", f"delta_max read at the {test} drop (v0={c['v0']:g}, L={c['L']:g})",
-                   c["delta_max_mm"], c["chart_delta_mm"], fe_error, relative=True, why=chart_why, unit="mm",
+                   c["delta_max_mm"], c["chart_delta_mm"], **chart_tol(c["delta_max_mm"]), unit="mm",
                    note="ours is the bilinear root (Eq. 2.15) at the drop; the thesis reads Table 2.6 off polynomial "
                         "trend lines of ABAQUS runs ('Poly.' in Figs. 2.4/2.5)"),
             od.row("Figs. 2.4/2.5", f"m_e read at the {test} drop (v0={c['v0']:g}, L={c['L']:g})", c["thesis"],
-                   c["chart_m_e"], c["chart_m_e_tol"], why=me_why(c), unit="kg"))),
+                   c["chart_m_e"], **me_tol(c["thesis"], c), unit="kg"),
+            # Sec. 2.6.2: ABAQUS drops the printed m_e from rest (free fall to v0, no lift)
+            od.row("Sec. 2.6.2", f"ABAQUS peak deflection, {test} drop of the printed m_e", ABAQUS_PEAKS[test][0],
+                   c["drop_delta_mm"], **chart_tol(ABAQUS_PEAKS[test][0]), unit="mm",
+                   note=f"the bilinear root (Eq. 2.15) for m_e = {c['thesis']} kg dropped at {c['v0']:g} m/s, L = 0"),
+            od.row("Sec. 2.6.2", f"ABAQUS peak deflection below Table 2.6, {test} drop", ABAQUS_PEAKS[test][1],
+                   100 * (1 - float(ABAQUS_PEAKS[test][0]) / float(c["delta_max_mm"])), unit="%", kind="consistency",
+                   basis=f"1 - {ABAQUS_PEAKS[test][0]} / {c['delta_max_mm']} mm, the thesis's own numbers"))),
+        *(r for test, c in t27.items() for r in (
+            od.row("Table 2.7", f"A_y {test} (F/m_e - g at the analytic drop)", f"{c['Ay']:g}", c["Ay_chart"],
+                   **carried(f"{c['Ay']:g}", c, "Ay_spread", "the bilinear F and Eq. (2.4)"), unit="m/s^2",
+                   note=f"the bilinear gear force at the chart's deflection over its m_e: the peak acceleration "
+                        f"of the drop; the thesis's is ABAQUS ({c['Ay']:g} m/s^2)"),
+            od.row("Table 2.7", f"n {test} (Eq. 1.2 at the analytic drop)", c["thesis"], c["n_chart"],
+                   **carried(c["thesis"], c, "n_spread", "the bilinear F"), unit="g",
+                   note="Eq. (1.2) with A_y = F/m_e - g is n = F/(m g) + L: the gear force at the chart's deflection"),
+            od.row("Sec. 2.6.2", f"A_y from the springback velocity slope, {test} drop", VELOCITY_SLOPES[test][1],
+                   c["Ay_slope"], unit="m/s^2", kind="consistency",
+                   basis="(v1 - v2) / (t1 - t2) of the thesis's own Fig. 2.7 readings"),
+            od.row("Sec. 2.6.2", f"error of the velocity-slope A_y against ABAQUS, {test} drop",
+                   VELOCITY_SLOPES[test][2], 100 * (1 - float(VELOCITY_SLOPES[test][1]) / c["Ay"]), unit="%",
+                   kind="consistency", basis="1 - slope A_y / ABAQUS A_y, the thesis's own numbers"))),
+        od.row("Sec. 2.6.3", "drop of the inelastic stiffness from the elastic one", STIFFNESS_DROP[1],
+               100 * (1 - float(STIFFNESS_DROP[0]) / BASELINE["Ke"]), unit="%", kind="consistency",
+               basis=f"1 - {STIFFNESS_DROP[0]} / 261891, the thesis's own numbers (Fig. 2.3's 63885 gives "
+                     f"{100 * (1 - BASELINE['Ki'] / BASELINE['Ke']):.2f} %)"),
         *(od.row("Table 2.7", f"n {test}", c["thesis"], c["n"], unit="g", kind="consistency",
                  basis=f"Eq. (1.2) at the thesis's A_y = {c['Ay']:g} m/s^2 (ABAQUS) and Eq. (2.4) at Table 2.6's "
                        "deflection",
@@ -205,7 +245,7 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
             od.row("Sec. 2.6.2", f"touchdown instant, {test} drop", c["thesis"][1], c["t"], unit="s",
                    kind="consistency", basis="free fall t = v0/g to the Table 2.6 sink rate, g = 9.81 m/s^2"))),
         od.row("Sec. 3.9", "optimum gear delta at 2.0 m/s, L=0.67", OPTIMUM_LIMIT_LOAD["delta_mm"],
-               1000 * opt.x["delta"], fe_error, relative=True, why=chart_why, unit="mm",
+               1000 * opt.x["delta"], **chart_tol(OPTIMUM_LIMIT_LOAD["delta_mm"]), unit="mm",
                note="bilinear idealisation of Fig. 3.13 (Ke = 179113, Ki = 47397 N/m); the thesis value is ABAQUS"),
         od.row("Sec. 3.9", "optimum gear m_e at 2.0 m/s, L=0.67", OPTIMUM_LIMIT_LOAD["m_e"], opt_thesis_me, unit="kg",
                kind="consistency", basis=f"Eq. (2.4) at the thesis's {OPTIMUM_LIMIT_LOAD['delta_mm']} mm "
@@ -265,7 +305,9 @@ def _table_2_6(cp) -> dict:
         m = cp.param_defaults[cp.parameter_names.index("m")]
         dme_dd = -m * L * h / (h + d) ** 2          # d/d(delta) of Eq. (2.4)
         me = float(me_t)
+        drop = od.solve_root(cp, params={"L": 0.0, "v0": v0, "m": me}, sensitivities=False)   # Sec. 2.6.2
         out[test] = {"delta_max_mm": dmax, "L": L, "v0": v0, "m_e": ev["outputs"]["m_e"], "thesis": me_t,
+                     "drop_delta_mm": 1000 * drop.x["delta"],
                      "delta_for_thesis_mm": 1000 * (m * h - me * h) / (me - m * (1 - L)),   # Eq. (2.4) inverted
                      "chart_delta_mm": 1000 * d, "chart_m_e": root.outputs["m_e"],
                      "chart_m_e_tol": abs(dme_dd) * analytic_vs_fe_error() * d}
@@ -273,13 +315,25 @@ def _table_2_6(cp) -> dict:
 
 
 def _table_2_7(cp) -> dict:
-    """Load factors of the two drops (Eq. 1.2) at their Table 2.6 deflections, and with the printed m_e."""
+    """Load factors of the two drops (Eq. 1.2) at their Table 2.6 deflections and with the printed m_e; the
+    peak acceleration A_y = F/m_e - g and n of the analytic drop (the chart's root), with the spread that the
+    Table 2.4 deflection error carried through them gives; A_y from the velocity slopes of Sec. 2.6.2."""
     out = {}
+    err = analytic_vs_fe_error()
+    m, g = (cp.param_defaults[cp.parameter_names.index(k)] for k in ("m", "g"))
     for test, (v0, ay, n_t) in TABLE_2_7.items():
         dmax, L, _, me_t = TABLE_2_6[test]
         n = cp.evaluate({"delta": float(dmax) / 1000}, params={"v0": v0, "L": L, "Ay": ay})["outputs"]["n"]
-        m, g = (cp.param_defaults[cp.parameter_names.index(k)] for k in ("m", "g"))
-        out[test] = {"Ay": ay, "n": n, "thesis": n_t, "n_thesis_me": float(me_t) / m * (ay + g) / g + L}
+        d = od.solve_root(cp, params={"L": L, "v0": v0}, sensitivities=False).x["delta"]
+
+        def chain(delta):   # (A_y, n) of the analytic drop at deflection delta
+            o = cp.evaluate({"delta": delta}, params={"v0": v0, "L": L})["outputs"]
+            return o["force"] / o["m_e"] - g, o["force"] / (m * g) + L
+        (a0, n0), shifted = chain(d), [chain(d * (1 + s * err)) for s in (-1, 1)]
+        (v1, v2, t1, t2), _, _ = VELOCITY_SLOPES[test]
+        out[test] = {"Ay": ay, "n": n, "thesis": n_t, "n_thesis_me": float(me_t) / m * (ay + g) / g + L,
+                     "Ay_chart": a0, "n_chart": n0, "Ay_spread": max(abs(a - a0) for a, _ in shifted),
+                     "n_spread": max(abs(b - n0) for _, b in shifted), "Ay_slope": (v1 - v2) / (t1 - t2)}
     return out
 
 

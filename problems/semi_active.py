@@ -261,8 +261,8 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
                basis="c_e,all v0 / 4 = 9172 x 4.5 / 4 (Table 5.1), an input read back"),
         *(r for (d, stroke), c in t61.items() for r in (
             od.row("Table 6.1", f"{d} {stroke} yield force per MREA", P["table_6_1"][(d, stroke)][1], c["F"],
-                   od.printed_precision(P["table_6_1"][(d, stroke)][1]) + 5e-5 * f_off, unit="N",
-                   why=f"the print plus Table 5.3's Bi° rounding (+-5e-5) times the field-off force, {5e-5 * f_off:.2f} N",
+                   **od.widen(P["table_6_1"][(d, stroke)][1], "Table 5.3's Bi° rounding (+-5e-5) times the "
+                              "field-off force", by=5e-5 * f_off), unit="N",
                    note="Bi° x the field-off force", if_not_ok=c["force_note"]),
             od.row("Table 6.1", f"{d} {stroke} desired stroking load", P["table_6_1"][(d, stroke)][2],
                    float(P["F_off"]) + float(P["table_6_1"][(d, stroke)][1]), unit="N", kind="consistency",
@@ -289,8 +289,8 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
                if_not_ok="a least-squares quadratic need not pass through its end point (finding d)"),
         *(r for d, eq, eq_r in CURRENT_EQUATIONS for c in [currents[d]] for r in (
             od.row(f"Eq. ({eq_r[3:].replace('_', '.')})", f"{d}: rebound current (constant over v0)", P[eq_r],
-                   float(np.mean(c["I_r_solved"])), od.printed_precision(P[eq_r]) + bi_why[d], unit="A",
-                   why=f"the print plus Table 5.3's Bi_r° rounding (+-5e-5) carried into the current, {bi_why[d]:.1e} A",
+                   float(np.mean(c["I_r_solved"])), **od.widen(P[eq_r], "Table 5.3's Bi_r° rounding (+-5e-5) "
+                                                                "carried into the current", by=bi_why[d]), unit="A",
                    note=fit_note, if_not_ok=f"{float(i_67):.4f} A is the current for the c_e,all = 8884 run's Bi_r° "
                    f"= {h8884.x['Bi_r']:.4f} at the 10318.5 N field-off force (like Sec. 5.7.4's 1.4186)"
                    if d == "H" else "differs"),

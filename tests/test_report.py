@@ -30,9 +30,32 @@ def test_the_tolerance_follows_from_the_print():
 def test_a_looser_tolerance_needs_its_reason_in_the_note():
     with pytest.raises(od.InputError, match="looser than the print"):
         od.row("Table 3.3", "mass", "6.84", 6.795, 0.01)
-    r = od.row("Figs. 2.4/2.5", "delta", "250.0", 263.6, 0.13, relative=True, why="the thesis's own 13 % (Table 2.4)")
+    r = od.row("Figs. 2.4/2.5", "delta", "250.0", 263.6, **od.widen("250.0", "the thesis's own 13 % (Table 2.4)",
+                                                                     to=0.13 * 250.0))
     assert r["status"] == "ok" and r["tolerance"] == pytest.approx(32.5)
-    assert r["tolerance_basis"] == "the thesis's own 13 % (Table 2.4)" and r["tolerance_basis"] in r["note"]
+    assert r["tolerance_basis"] == "the thesis's own 13 % (Table 2.4) (±32.5 in all)"
+    assert r["tolerance_basis"] in r["note"]
+    # a consistency row may state a looser tolerance in words; a reproduction states the computed amount
+    c = od.row("Sec. 4.9", "ratio", "0.83", 0.84, 0.02, kind="consistency", basis="b", why="the print of both carried")
+    assert c["status"] == "ok"
+    with pytest.raises(od.InputError, match="states no computed amount"):
+        od.row("Figs. 2.4/2.5", "delta", "250.0", 263.6, 0.13, relative=True, why="the thesis's own 13 % (Table 2.4)")
+
+
+def test_widen_states_its_amount_and_its_source():
+    by = od.widen("1.59", "Table 5.3's Bi rounding carried", by=0.01)
+    assert by["tolerance"] == pytest.approx(0.015) and by["why"].endswith("(±0.01 beyond the print's ±0.005)")
+    assert od.row("Table 6.1", "I", "1.59", 1.604, **by)["status"] == "ok"
+    assert od.row("Table 6.1", "I", "1.59", 1.606, **by, note="n")["status"] == "differs"
+    with pytest.raises(od.InputError, match="where in the thesis"):
+        od.widen("1.59", "a model error", by=0.01)
+    with pytest.raises(od.InputError, match="by= .* or to="):
+        od.widen("1.59", "Table 5.3", by=0.01, to=0.02)
+    with pytest.raises(od.InputError, match="finite and >= 0"):
+        od.widen("1.59", "Table 5.3", to=float("nan"))
+    # a stated amount that does not give the tolerance is caught
+    with pytest.raises(od.InputError, match="gives 0.015, not the tolerance"):
+        od.row("Table 6.1", "I", "1.59", 1.6, 0.05, why=by["why"])
 
 
 def test_kinds_and_their_bases():

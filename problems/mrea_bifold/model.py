@@ -53,6 +53,7 @@ PRINTED = {
     "eq_4_40": ("-0.7408", "3.1233", "2.2031", "0.0443"), "eq_4_42": ("0.2165", "1.9179"),
     "femm_B": {"inner": "0.904", "outer": "0.749", "mean": "0.827", "gap": "0.112"},   # T, Sec. 4.9
     "femm_at_2_6A": "13.742", "cap_current": "3.0",                # kN; A (Fig. 4.21)
+    "F_tau_text": "14.8", "D_drop": "3.5",                          # kN, Sec. 4.9 ("down from 14.8 kN"); %
 }
 #: Eq. (4.41) as the thesis evaluated it: the linear coefficient 10.684, not the printed 10.864 (a digit
 #: transposition). With it the cubic peaks at 2.604 A ("almost plateau ... starting from current I = 2.6 A"),

@@ -164,9 +164,8 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
                _current_figure(I, cc, out / "fig4_20_22_current.png")]
 
     def rounding_why(key, scale=1.0):   # a tolerance that adds the printed inputs' rounding to the print
-        return {"tolerance": od.printed_precision(_printed_of(key)) + spread[key] * scale,
-                "why": f"the print plus the spread of the printed d, w, l, lc and Dp (half a unit each, first "
-                       f"order): {spread[key] * scale:.3g}"}
+        return od.widen(_printed_of(key), "the spread of Table 4.6's printed d, w, l, lc and Dp (half a unit each, "
+                        "first order)", by=spread[key] * scale)
 
     def _printed_of(key):
         return {"Re": t7["Re"], "F_off": t7["F_off"], "F_tau": t7["F_tau"], "N": t7["N"], "B": t7["B"],
@@ -232,6 +231,12 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
                basis="g1 (F_off >= 15 kN) is active"),
         od.row(ga, "Re", t7["Re"], bo["Re"], kind="consistency", basis="g5 (Re <= 1600) is active"),
         od.row(ga, "F_tau", t7["F_tau"], bo["F_tau"] * KN, unit="kN", if_not_ok="follows from the optimum's l and Dp"),
+        od.row("Sec. 4.9", "analytic yield force at the optimum (\"down from 14.8 kN for the analytical model\")",
+               pr["F_tau_text"], bo["F_tau"] * KN, unit="kN", if_not_ok="follows from the optimum's l and Dp"),
+        od.row(ga, "tau_y", t7["tau_y"], bo["tau_y"] * KN, unit="kPa", kind="consistency",
+               basis="the optimum sits at the corner of the 48 kPa cap (Table 4.4)"),
+        od.row(ga, "Ds = Din + 5 mm", t6["Ds"], bo["Ds"] * MM, unit="mm", kind="consistency",
+               basis="g6 (Din <= 95 mm) is active"),
         od.row(ga, "B", t7["B"], bo["B"], unit="T", kind="consistency",
                basis="the coil length at the corner of the cap: B where Eq. (4.34) reaches 48 kPa",
                if_not_ok=f"Eq. (4.34) reaches 48 kPa at {corner['B_cap']:.4f} T; at 0.939 T it gives "
@@ -263,8 +268,9 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
         od.row("Fig. 4.21", "current at which tau_y reaches 48 kPa", pr["cap_current"], i_cap, unit="A",
                kind="calibration", basis="the gap count of Eq. (4.32)"),
         # Sec. 4.9: the analytic circuit against FEMM
-        *(od.row("Sec. 4.9", f"{where} gap flux density, circuit vs FEMM", pr["femm_B"][key], val, femm["gap"],
-                 why="the thesis's own analytic-vs-FEMM difference of the mean gap flux, 0.112 T (Sec. 4.9)", unit="T",
+        *(od.row("Sec. 4.9", f"{where} gap flux density, circuit vs FEMM", pr["femm_B"][key], val, unit="T",
+                 **od.widen(pr["femm_B"][key], "the thesis's own analytic-vs-FEMM difference of the mean gap flux, "
+                            "0.939 - 0.827 T (Sec. 4.9)", to=femm["gap"]),
                  note="the circuit's flux over the gap's own area pi Db_i l (flux continuity)",
                  if_not_ok="the circuit assumes uniform flux normal to the gap; FEMM shows the tangential leak")
           for where, key, val in (("inner", "inner", b_inner), ("outer", "outer", b_outer))),
@@ -287,6 +293,9 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
                          f"{f26['femm-printed']:.3f}: 13.742 kN is the FEMM run itself"),
         od.row("Sec. 4.9", "D with the FEMM yield force", pr["D_femm"], 1 + float(pr["femm_at_2_6A"]) / float(t7["F_off"]),
                kind="consistency", basis="1 + 13.742 / 15.0, the thesis's own FEMM force and F_off"),
+        od.row("Sec. 4.9", "drop of D from the analytic circuit to FEMM", pr["D_drop"],
+               100 * (1 - float(pr["D_femm"]) / float(pr["D_analytic"])), unit="%", kind="consistency",
+               basis="1 - 1.92 / 1.99, the thesis's own numbers"),
     ]
 
     xc, xi = corner["x"], ms_inner.best.x

@@ -313,7 +313,8 @@ def _leave_one_out(energy: str) -> tuple:
     for i, (source, x, target) in enumerate(_targets()[1:], 1):   # the ten FE designs; the baseline anchors
         fit = od.solve(cp, x0=cal["theta"], params={f"w{i}": 0.0}, history=False)
         r = responses(dict(zip(VARIABLES, x)), {k: float(fit.x[k]) for k in THETA}, energy)
-        out.append((source, fit.success, {key: r[key] / target[key] - 1 for key in ("delta_max", "n_max", "SEA")}))
+        out.append((source, fit.success, tuple((key, r[key]) for key in ("delta_max", "n_max", "SEA")),
+                    tuple((key, r[key] / target[key] - 1) for key in ("delta_max", "n_max", "SEA"))))
     return tuple(out)
 
 
@@ -321,10 +322,12 @@ def leave_one_out(energy: str = "tuned") -> dict:
     """The model's prediction error at designs it was not fitted to: each Table 3.1 FE design left out of the
     calibration in turn (warm-started from the full fit) and predicted by the refitted model.
 
-    Returns ``{"rows": [{source, success, error: {response: relative error}}], "max_abs_error": {response:
-    largest |error|}}``; ``max_abs_error`` is the model error the report carries into its predictions.
+    Returns ``{"rows": [{source, success, prediction: {response: value (SI)}, error: {response: relative
+    error}}], "max_abs_error": {response: largest |error|}}``; ``max_abs_error`` is the model error the report
+    carries into its predictions at other designs.
     """
-    rows = [{"source": s, "success": ok, "error": dict(e)} for s, ok, e in _leave_one_out(str(energy))]
+    rows = [{"source": s, "success": ok, "prediction": dict(v), "error": dict(e)}
+            for s, ok, v, e in _leave_one_out(str(energy))]
     return {"rows": rows, "max_abs_error": {k: max(abs(r["error"][k]) for r in rows)
                                             for k in ("delta_max", "n_max", "SEA")}}
 

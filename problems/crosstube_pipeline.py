@@ -135,10 +135,11 @@ def _mass_row(source, quantity, printed: str, mass: float, **kw):
     return od.row(source, quantity, printed, mass, **_ell_tolerance(printed, mass), unit="kg", **kw)
 
 
-def _calibration_rows(cal) -> list:
-    """Table 3.1 row by row (mass predicted, the drop responses fitted), the baseline and Fig. 2.3."""
+def _calibration_rows(cal, loo) -> list:
+    """Table 3.1 row by row (mass predicted, the drop responses fitted and predicted with the row left out of the
+    fit), the baseline and Fig. 2.3."""
     rows = []
-    for r, t in zip(cal["rows"][1:], cm.TABLE_3_1):
+    for r, t, out in zip(cal["rows"][1:], cm.TABLE_3_1, loo["rows"]):
         at = "(" + ", ".join(f"{v:g}" for v in t[:4]) + ") mm"
         printed = dict(zip(("mass", "delta_max", "n_max", "SEA"), t[4:]))
         rows.append(_mass_row(r["source"], f"m_ct at {at}", printed["mass"], r["model"]["mass"],
@@ -147,6 +148,15 @@ def _calibration_rows(cal) -> list:
                         cm.ACCURACY[key], relative=True, why=_accuracy_why(key), unit=UNITS[key][0],
                         kind="calibration", basis="least-squares target of the reduced-order model",
                         if_not_ok="calibration residual beyond the stated accuracy")
+                 for key in ("delta_max", "n_max", "SEA")]
+        # the same design predicted by the model refitted without it: an independent prediction
+        rows += [od.row(r["source"], f"{key} at {at}, left out of the calibration", printed[key],
+                        out["prediction"][key] * UNITS[key][1], unit=UNITS[key][0],
+                        note="the reduced-order model refitted without this design (the baseline, the other nine designs "
+                             "and the static curve)"
+                             + ("" if out["success"] else "; the refit did not converge"),
+                        if_not_ok=f"a reduced-order model (two bilinear tubes) against ABAQUS: "
+                                  f"{100 * out['error'][key]:+.1f} %")
                  for key in ("delta_max", "n_max", "SEA")]
     base = cal["rows"][0]
     rows += [od.row("Table 3.3 baseline", f"model {key}", cm.BASELINE_PRINTED[key], base["model"][key] * UNITS[key][1],
@@ -325,7 +335,7 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
     res.save(out_dir)
 
     acc = cm.ACCURACY
-    rows = [*_calibration_rows(cal), *_fit_rows(fits0, res.round_surfaces[0]),
+    rows = [*_calibration_rows(cal, loo), *_fit_rows(fits0, res.round_surfaces[0]),
             *_optimum_rows(res, sim, x_mm, t33, loo), *_sec_3_9_rows(sim)]
     summary = {
         "calibration": {"rows": cal["rows"], "median_abs_error": cal["median_abs_error"], "theta": cal["theta"],
@@ -333,6 +343,7 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
                         "hardening_tangent_ratio": cal["hardening_tangent_ratio"],
                         "fixed_effective_mass": {"median_abs_error": cal_fixed["median_abs_error"],
                                                  "theta": cal_fixed["theta"]}},
+        "leave_one_out": loo,
         "fits": {k: {"r2": v["r2"], "r2_adj": v["r2_adj"], "r2_pred": v["r2_pred"], "terms": v["terms"],
                      "term_names": v["term_names"]} for k, v in fits0.items()},
         "fits_final": {k: {"r2": v["r2"], "r2_adj": v["r2_adj"], "r2_pred": v["r2_pred"], "terms": v["terms"]}

@@ -2,7 +2,7 @@
 import pytest
 
 import optdesign as od
-from optdesign.report import PRINTED, counts, headline
+from optdesign.report import PRINTED, counts, differs_by_source, headline
 
 
 @pytest.mark.parametrize("text, half", [("6.84", 0.005), ("25220", 0.5), ("-0.6856", 5e-5), ("3.305e12", 5e8),
@@ -92,3 +92,15 @@ def test_counts_and_headline_count_reproductions_only():
     assert c["reproduction"] == {"ok": 1, "differs": 1, "open": 0}
     assert c["consistency"] == {"ok": 1, "differs": 0, "open": 0} and c["calibration"]["ok"] == 0
     assert headline(rows).startswith("2 reproduction rows") and "1 ok (50 %)" in headline(rows)
+
+
+def test_differs_by_source_groups_the_differing_reproductions():
+    rows = [od.row("Table 5.2", "a", "0.260", 0.265, note="n"), od.row("Table 5.2", "b", "0.700", 0.700),
+            od.row("Eq. (3.17)", "c", "928", 1087.6, note="n"), od.row("Eq. (3.17)", "d", "581", 1081.7, note="n"),
+            od.row("Table 5.1", "e", "389085", 389085.0, kind="consistency", basis="b")]
+    got = differs_by_source(rows)
+    assert [g[:3] for g in got] == [["Eq. (3.17)", 2, 2], ["Table 5.2", 1, 2]]
+    assert got[1][3] == pytest.approx(0.005 / 0.0005) and got[1][5] == pytest.approx(100 * 0.005 / 0.26)
+    assert got[0][4] == pytest.approx((1081.7 - 581) / 0.5)
+    rows += [od.row("Table 3.1 row 1", "f", "129.7", 129.2, note="n"), od.row("Table 3.1 row 2", "g", "180.5", 180.5)]
+    assert ["Table 3.1", 1, 2] in [g[:3] for g in differs_by_source(rows)]

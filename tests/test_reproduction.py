@@ -6,7 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from optdesign.report import KINDS, PRINTED, STATUSES, headline, printed_precision, read_csv, reproduce_all
+import optdesign as od
+from optdesign.report import (KINDS, PRINTED, STATUSES, computed_basis_error, headline, printed_precision,
+                             read_csv, reproduce_all)
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "results" / "reproduction.csv"
@@ -28,14 +30,16 @@ def _num(text):
 
 def loose_without_reason(rows) -> list:
     """Reproduction rows whose tolerance is looser than half a unit in the last printed digit of their
-    thesis value without a stated basis that the note repeats."""
+    thesis value without a stated basis that the note repeats, citing the thesis and giving the computed
+    amount that makes the tolerance (``od.widen``)."""
     bad = []
     for r in rows:
         if r["kind"] != "reproduction":
             continue
-        half = printed_precision(r["thesis"])
+        half, tol = printed_precision(r["thesis"]), float(r["tolerance"])
         basis = r["tolerance_basis"]
-        if float(r["tolerance"]) > half * (1 + 1e-6) and (basis in ("", PRINTED) or basis not in r["note"]):
+        if tol > half * (1 + 1e-6) and (basis in ("", PRINTED) or basis not in r["note"]
+                                         or computed_basis_error(basis, tol, half)):
             bad.append((r["source"], r["quantity"]))
     return bad
 
@@ -67,8 +71,13 @@ def test_no_reproduction_tolerance_is_looser_than_its_print_without_a_reason(com
     row = next(r for r in committed if r["kind"] == "reproduction" and r["tolerance_basis"] == PRINTED)
     loosened = dict(row, tolerance=str(10 * float(row["tolerance"])))
     assert loose_without_reason([loosened]) == [(row["source"], row["quantity"])]
-    stated = dict(loosened, tolerance_basis="a model error", note="tolerance: a model error")
+    words = dict(loosened, tolerance_basis="a model error", note="tolerance: a model error")
+    assert loose_without_reason([words]) == [(row["source"], row["quantity"])]
+    why = od.widen(row["thesis"], "a model error (Table 2.4)", to=float(loosened["tolerance"]))["why"]
+    stated = dict(loosened, tolerance_basis=why, note=f"tolerance: {why}")
     assert loose_without_reason([stated]) == []
+    wrong = dict(stated, tolerance=str(2 * float(loosened["tolerance"])))
+    assert loose_without_reason([wrong]) == [(row["source"], row["quantity"])]
 
 
 def test_the_headline_counts_reproductions_and_readme_and_report_quote_it(committed):
@@ -81,7 +90,7 @@ def test_the_headline_counts_reproductions_and_readme_and_report_quote_it(commit
     readme = (ROOT / "README.md").read_text()
     quoted = re.search(r"(\d+) of its (\d+) reproduction rows are ok", readme)
     assert quoted and (int(quoted.group(1)), int(quoted.group(2))) == (ok, n), "README quotes another count"
-    assert ok >= 90     # the floor of the regenerated report (the issue's bar of 140 is not met, see REPORT.md)
+    assert ok >= 100    # the floor of the regenerated report (the issue's bar of 140 is not met, see REPORT.md)
 
 
 def test_committed_rows_match_a_fresh_run(committed, fresh):

@@ -202,7 +202,12 @@ def _table_6_1() -> dict:
                           f"({float(yield_force(2.0, 'femm-printed')):.1f} N) and H's Bi_c° at 4.4 m/s times the 4.5 m/s "
                           f"field-off force ({h44['Bi_c'] * inv['F_off']:.1f} N)"
                           if (d, stroke) == ("H", "compression") else "")
-            out[(d, stroke)] = {"inverse": inv, "F": F, "I": I, "status": status, "force_note": force_note}
+            # the thesis carries Bi° at Table 5.3's 4 decimals (11523.7 N = 1.1168 x 10318.5 N): so do we
+            bi = round(inv["Bi_c" if stroke == "compression" else "Bi_r"], 4)
+            F4 = bi * inv["F_off"]
+            I4 = I if status == "saturated" else float(mrea.current_for_yield_force(F4)) if F4 > 0 else 0.0
+            out[(d, stroke)] = {"inverse": inv, "F": F, "I": I, "status": status, "force_note": force_note,
+                                "Bi_rounded": bi, "F_rounded": F4, "I_rounded": I4}
     return out
 
 
@@ -245,14 +250,12 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
                _simulation_figure(sims, S, out_dir / "fig_6_5_6_simulation.png")]
 
     P = PRINTED
-    fits = _thesis_grid_fits()
+    fits, fits_rounded = _thesis_grid_fits(), _thesis_grid_fits(rounded=True)
     off3 = {d: inverse_model(3.0, d) for d in ("G", "H")}
     f_off = t61[("G", "compression")]["inverse"]["F_off"]
     f_max = float(yield_force(saturation_current("femm")))
     h8884 = od.solve_root(_bingham(), params={**sdof.DESIGNS["H"], "c": 8884.0})
     i_67 = mrea.current_for_yield_force(h8884.x["Bi_r"] * f_off)
-    # the rounding of Table 5.3's Bi_r° (4 decimals) carried into a rebound current
-    bi_why = {d: 5e-5 * f_off / float(_dF_dI(t61[(d, "rebound")]["I"])) for d in ("G", "H")}
     a_und, a_full = metrics["undamped (A)"]["a_peak"], next(v["a_peak"] for k, v in metrics.items() if "full" in k)
     fit_note = "Eq. (4.41) as the thesis used it (linear coefficient 10.684, finding c)"
 
@@ -260,10 +263,9 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
         od.row("Sec. 6.3.2", "field-off force per MREA at 4.5 m/s", P["F_off"], f_off, unit="N", kind="consistency",
                basis="c_e,all v0 / 4 = 9172 x 4.5 / 4 (Table 5.1), an input read back"),
         *(r for (d, stroke), c in t61.items() for r in (
-            od.row("Table 6.1", f"{d} {stroke} yield force per MREA", P["table_6_1"][(d, stroke)][1], c["F"],
-                   **od.widen(P["table_6_1"][(d, stroke)][1], "Table 5.3's Bi° rounding (+-5e-5) times the "
-                              "field-off force", by=5e-5 * f_off), unit="N",
-                   note="Bi° x the field-off force", if_not_ok=c["force_note"]),
+            od.row("Table 6.1", f"{d} {stroke} yield force per MREA", P["table_6_1"][(d, stroke)][1], c["F_rounded"],
+                   unit="N", note=f"our Bi° rounded to Table 5.3's 4 decimals ({c['Bi_rounded']:.4f}, as the thesis "
+                   f"carries it) x the field-off force; unrounded {c['F']:.2f} N", if_not_ok=c["force_note"]),
             od.row("Table 6.1", f"{d} {stroke} desired stroking load", P["table_6_1"][(d, stroke)][2],
                    float(P["F_off"]) + float(P["table_6_1"][(d, stroke)][1]), unit="N", kind="consistency",
                    basis="the field-off force plus the printed yield force, the thesis's own numbers"),
@@ -271,8 +273,8 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
                    note=f"beyond the damper's capability: {c['F']:.0f} N needed, the FEMM fit gives at most "
                         f"{c['inverse']['F_max']:.1f} N at 2.6 A (Sec. 5.7.4 says so of the text's Bi_c° = 1.4186)")
             if c["status"] == "saturated" else
-            od.row("Table 6.1", f"{d} {stroke} current", P["table_6_1"][(d, stroke)][0], c["I"], unit="A",
-                   note=fit_note, if_not_ok="follows from the force row"),
+            od.row("Table 6.1", f"{d} {stroke} current", P["table_6_1"][(d, stroke)][0], c["I_rounded"], unit="A",
+                   note=f"{fit_note}, inverted at the force row's force", if_not_ok="follows from the force row"),
             od.row("Table 6.1", f"{d} {stroke} current for the printed yield force", P["table_6_1"][(d, stroke)][0],
                    mrea.current_for_yield_force(float(P["table_6_1"][(d, stroke)][1])), unit="A", kind="consistency",
                    basis=f"{fit_note} inverted at the printed force"))),
@@ -281,7 +283,9 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
                  f"v0 = 3, 3.5, 4, 4.5 m/s (the markers of Fig. 6.4), {fit_note}",
                  **({"kind": "consistency", "basis": "at 4.5 m/s H is beyond capability: the fit takes Table 6.1's "
                      "2.187 A there"} if d == "H" else {}),
-                 if_not_ok="the currents at 3.5 and 4 m/s are not printed; the fit matches to 1e-3")
+                 if_not_ok="the currents at 3.5 and 4 m/s are not printed; the fit matches to 1e-3 (with Bi_c° "
+                           "rounded to 4 decimals first, as Table 6.1 carries it: "
+                           f"{fits_rounded[d][j]:.5f}, so the rounding does not explain the last digit)")
           for d, eq, _ in CURRENT_EQUATIONS for j in range(3)),
         od.row("Eq. (6.5)", "H: compression current at 4.5 m/s from the fit", P["table_6_1"][("H", "compression")][0],
                float(np.polyval(THESIS["eq_6_5"], 4.5)), unit="A", kind="consistency",
@@ -289,9 +293,9 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
                if_not_ok="a least-squares quadratic need not pass through its end point (finding d)"),
         *(r for d, eq, eq_r in CURRENT_EQUATIONS for c in [currents[d]] for r in (
             od.row(f"Eq. ({eq_r[3:].replace('_', '.')})", f"{d}: rebound current (constant over v0)", P[eq_r],
-                   float(np.mean(c["I_r_solved"])), **od.widen(P[eq_r], "Table 5.3's Bi_r° rounding (+-5e-5) "
-                                                                "carried into the current", by=bi_why[d]), unit="A",
-                   note=fit_note, if_not_ok=f"{float(i_67):.4f} A is the current for the c_e,all = 8884 run's Bi_r° "
+                   t61[(d, "rebound")]["I_rounded"], unit="A",
+                   note=f"{fit_note}, at Table 6.1's rebound force (Bi_r° at 4 decimals); the sweep's unrounded "
+                        f"current is {float(np.mean(c['I_r_solved'])):.6f} A at every v0", if_not_ok=f"{float(i_67):.4f} A is the current for the c_e,all = 8884 run's Bi_r° "
                    f"= {h8884.x['Bi_r']:.4f} at the 10318.5 N field-off force (like Sec. 5.7.4's 1.4186)"
                    if d == "H" else "differs"),
             od.row(f"Eq. ({eq_r[3:].replace('_', '.')})", f"{d}: spread of the rebound current over v0", None,
@@ -370,17 +374,22 @@ def _dF_dI(current, model: str = "femm") -> float:
     return 1e3 * (3 * a3 * current**2 + 2 * a2 * current + a1)
 
 
-def _thesis_grid_fits() -> dict:
+def _thesis_grid_fits(rounded: bool = False) -> dict:
     """Eqs. (6.4)/(6.5) refitted: least-squares quadratics of the inverse model's compression currents at the
     sink rates of Fig. 6.4 (field-off points at 0 A); at 4.5 m/s H is beyond capability and takes Table 6.1's
-    2.187 A, as the thesis's fit does."""
+    2.187 A, as the thesis's fit does. ``rounded``: each current for Bi_c° rounded to 4 decimals first, as
+    Table 6.1 carries it (11523.7 N = 1.1168 x 10318.5 N)."""
     out = {}
     for d in ("G", "H"):
         currents = []
         for v in FIG_6_4_V0:
             inv = inverse_model(v, d)
-            currents.append(THESIS["table_6_1"][(d, "compression")][0] if inv["I_c_status"] == "saturated"
-                            else inv["I_c"])
+            if inv["I_c_status"] == "saturated":
+                currents.append(THESIS["table_6_1"][(d, "compression")][0])
+            elif rounded and inv["I_c"] > 0:
+                currents.append(float(mrea.current_for_yield_force(round(inv["Bi_c"], 4) * inv["F_off"])))
+            else:
+                currents.append(inv["I_c"])
         out[d] = np.polyfit(FIG_6_4_V0, currents, 2)
     return out
 

@@ -84,9 +84,14 @@ def test_reproduce(tmp_path):
     t24 = [r for r in res["rows"] if r["source"] == "Table 2.4"]
     assert len(t24) == 12 and all(r["status"] == "ok" and r["kind"] == "reproduction" for r in t24)
     assert all(r["kind"] == "consistency" for r in res["rows"] if r["source"] == "Table 2.5")
-    free_fall = {r["quantity"]: r["status"] for r in res["rows"] if r["source"] == "Sec. 2.6.2"}
+    free_fall = {r["quantity"]: r["status"] for r in res["rows"]
+                 if r["source"] == "Sec. 2.6.2" and r["quantity"].startswith(("release height", "touchdown"))}
     # g = 9.81 gives 303.4 mm for the reserve-energy drop, the thesis prints 303.5
     assert free_fall == {"release height, limit load drop [mm]": "ok", "touchdown instant, limit load drop [s]": "ok",
                          "release height, reserve energy drop [mm]": "differs",
                          "touchdown instant, reserve energy drop [s]": "ok"}
     assert all(r["note"] for r in res["rows"] if r["status"] != "ok")
+    # Sec. 2.6.2: ABAQUS drops the printed m_e from rest; the analytic root lands within Table 2.4's 13 %
+    abaqus = [r for r in res["rows"] if r["quantity"].startswith("ABAQUS peak deflection, ")]
+    assert len(abaqus) == 2 and all(r["kind"] == "reproduction" for r in abaqus)
+    assert all(0 < r["difference"] <= r["tolerance"] for r in abaqus), "the analytic model is softer than ABAQUS"

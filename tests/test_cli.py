@@ -195,3 +195,13 @@ def test_run_a_registered_study(tmp_path):
                          (("run", "mrea-optimal-control", "--param", "lift=1.0"), "lift must be in")):
         bad = run(*args)
         assert bad.returncode == 2 and needle in bad.stderr and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
+
+
+def test_a_closed_pipe_is_not_an_error():
+    """``optdesign list | head -1``: the reader leaves early; no internal error, exit 0."""
+    import subprocess
+    import sys
+
+    done = subprocess.run(f"'{sys.executable}' -m optdesign.cli list | head -1", shell=True,
+                          capture_output=True, text=True, timeout=120)
+    assert done.stdout.count("\n") == 1 and done.stderr == "", done.stderr

@@ -174,6 +174,29 @@ def test_envelope_wilson_and_batches():
     assert 0 <= ex["any"]["p"] <= 1 and ex["any"]["ci95"][0] <= ex["any"]["p"] <= ex["any"]["ci95"][1]
 
 
+def test_lanes_are_the_fold_drop_by_drop():
+    """The SIMD lanes run the generated step operation for operation: the same responses as CasADi's
+    fold of the compiled step (to round-off: -ffast-math), for a passive and a semi-active gear
+    (the Bingham rule inside), with a short last group of lanes, and independent of a drop's place."""
+    from problems.landing_3dof import lanes
+
+    draws = envelope.samples(2 * lanes.LANES + 3, seed=5)          # two full groups and a short one
+    for gear, steps in (("baseline", 400), ("baseline-semi-active", 800)):
+        spec = l3.GEARS[gear]
+        names = list(l3.parameter_table())
+        P = np.tile(pvec(**spec["params"])[:, None], len(draws["v0"]))
+        for k, v in draws.items():
+            P[names.index(k)] = v
+        x = np.tile(np.array([spec["x"][k] for k in ct.VARIABLES], float)[:, None], P.shape[1])
+        fold = lanes.responses_batch(x, P, steps, lanes=False)
+        fast = lanes.responses_batch(x, P, steps)
+        assert np.isfinite(fast).all() and np.ptp(fast[l3.RESPONSES.index("stroke_max")]) > 0.01
+        scale = np.maximum(np.abs(fold), 1.0)                      # work_balance is ~0: judge it absolutely
+        assert np.max(np.abs(fast - fold) / scale) < 1e-10
+        tail = lanes.responses_batch(x[:, 5:], P[:, 5:], steps)    # the same drops in other lanes
+        assert np.array_equal(tail, fast[:, 5:])
+
+
 def test_readme_examples_run(capsys):
     from pathlib import Path
 

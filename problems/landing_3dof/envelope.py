@@ -6,8 +6,9 @@ that the conditional exceedance is resolved over the whole range; the probabilit
 is what a certification engineer reads, weighting by a field distribution is left to the user),
 mass m ~ N(2260 kg, 5 %), pitch ~ N(0, 3 deg), roll ~ N(0, 2 deg), rotor lift 2/3 (27.473(a)).
 Samples are a scrambled Sobol sequence (``od.doe.sobol``, seeded) mapped through the inverse
-CDFs. Each batch of samples is one mapped call of the simulator (``Function.map`` over the batch;
-``workers`` > 1 uses CasADi's thread map). Each gear runs on the coarsest grid of :data:`STEPS`
+CDFs. Each batch of samples is evaluated at once (:func:`.lanes.responses_batch`: the per-drop
+constants, first step and peaks as mapped CasADi calls, the step folded over the grid in SIMD lanes;
+``workers`` > 1 shares the groups of lanes between threads). Each gear runs on the coarsest grid of :data:`STEPS`
 whose peaks agree with a grid four times finer to 1e-4 (the report's step-refinement rows check
 this on envelope samples): the passive gears' peaks are smooth and need 400 steps over 0.4 s,
 the semi-active gears' yield-force reversals 1600.
@@ -28,7 +29,8 @@ import optdesign as od
 from problems import crosstube_model as ct
 
 from .builders import GEARS, N_LIMIT
-from .model import RESPONSES, parameter_table, simulator
+from .lanes import kernel, responses_batch
+from .model import RESPONSES, parameter_table
 
 DISTRIBUTIONS = {
     "v0": ("uniform", 1.0, 4.5, "m/s"),
@@ -70,8 +72,9 @@ def samples(n: int, seed: int = 0) -> dict:
 
 def evaluate(gear: str, draws: dict, batch: int = 1000, workers: int = 1, steps: int | None = None,
              duration: float = 0.4) -> dict:
-    """Responses of ``gear`` (a name of :data:`GEARS`) at every draw, one mapped call per batch;
-    ``steps`` defaults to the gear's :data:`STEPS`."""
+    """Responses of ``gear`` (a name of :data:`GEARS`) at every draw, ``batch`` draws at a time;
+    ``steps`` defaults to the gear's :data:`STEPS`. ``wall_time`` is the evaluation alone: the
+    lanes' C code is compiled before (once per machine, then loaded from the cache)."""
     if gear not in GEARS:
         raise od.InputError(f"unknown gear {gear!r}; choose one of {', '.join(GEARS)}")
     steps = STEPS[gear] if steps is None else steps
@@ -84,16 +87,13 @@ def evaluate(gear: str, draws: dict, batch: int = 1000, workers: int = 1, steps:
     P = np.tile(np.array([base[k] for k in names], float)[:, None], n)
     for name, values in draws.items():
         P[names.index(name)] = values
-    F = simulator(steps, duration)["responses"]
-    mapped = {}
     out = np.empty((len(RESPONSES), n))
+    kernel()
     t0 = time.perf_counter()
     for start in range(0, n, batch):
         stop = min(n, start + batch)
-        size = stop - start
-        if size not in mapped:
-            mapped[size] = F.map(size, "thread", workers)
-        out[:, start:stop] = np.asarray(mapped[size](np.tile(x[:, None], size), P[:, start:stop]), float)
+        out[:, start:stop] = responses_batch(np.tile(x[:, None], stop - start), P[:, start:stop], steps, duration,
+                                             threads=workers)
     wall = time.perf_counter() - t0
     res = dict(zip(RESPONSES, out))
     res["stroke_limit"] = np.full(n, base["stroke_limit"])

@@ -322,14 +322,10 @@ def model_parameters(values: dict) -> dict:
 
 
 # -- the simulation ----------------------------------------------------------------------------------
-def native(f: ca.Function) -> ca.Function:
-    """``f`` compiled to machine code when a C compiler is at hand (about 4x faster than CasADi's
-    virtual machine for the integrator step), else ``f`` itself.
-
-    The shared library is kept in the temporary directory under the hash of the generated code,
-    so each process compiles a step once (about 1 s) and later processes load it. Set
-    ``OPTDESIGN_NO_JIT=1`` to use the virtual machine.
-    """
+def compile_library(code: bytes, stem: str, flags=()):
+    """A shared library of C ``code``, built once: kept in the temporary directory under the hash of
+    the code and the flags, so later processes load it. ``None`` without a C compiler (or with
+    ``OPTDESIGN_NO_JIT=1``) or when the build fails."""
     import hashlib
     import os
     import shutil
@@ -339,27 +335,41 @@ def native(f: ca.Function) -> ca.Function:
 
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
     if cc is None or os.environ.get("OPTDESIGN_NO_JIT"):
-        return f
+        return None
     folder = Path(tempfile.gettempdir()) / "optdesign-native"
     folder.mkdir(exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=folder) as work:
-        name = f"{f.name()}.c"
+    key = hashlib.sha1(code + " ".join(flags).encode()).hexdigest()[:16]
+    lib = folder / f"{stem}_{key}.so"
+    if not lib.exists():
+        with tempfile.TemporaryDirectory(dir=folder) as work:
+            src, tmp = Path(work) / f"{stem}.c", Path(work) / "lib.so"
+            src.write_bytes(code)
+            done = subprocess.run([cc, "-O2", "-fPIC", "-shared", *flags, str(src), "-o", str(tmp), "-lm"],
+                                  capture_output=True)
+            if done.returncode != 0:
+                return None
+            os.replace(tmp, lib)    # atomic: a concurrent process sees the whole library or none
+    return lib
+
+
+def native(f: ca.Function) -> ca.Function:
+    """``f`` compiled to machine code when a C compiler is at hand (about 4x faster than CasADi's
+    virtual machine for the integrator step), else ``f`` itself (:func:`compile_library`).
+    Set ``OPTDESIGN_NO_JIT=1`` to use the virtual machine."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as work:
         cwd = os.getcwd()
         try:
             os.chdir(work)          # CasADi writes generated code to the working directory
-            f.generate(name, {"with_header": False})
+            f.generate(f"{f.name()}.c", {"with_header": False})
         finally:
             os.chdir(cwd)
-        code = (Path(work) / name).read_bytes()
-        lib = folder / f"{f.name()}_{hashlib.sha1(code).hexdigest()[:16]}.so"
-        if not lib.exists():
-            tmp = Path(work) / "lib.so"
-            done = subprocess.run([cc, "-O2", "-fPIC", "-shared", str(Path(work) / name), "-o", str(tmp)],
-                                  capture_output=True)
-            if done.returncode != 0:
-                return f
-            os.replace(tmp, lib)    # atomic: a concurrent process sees the whole library or none
-    return ca.external(f.name(), str(lib))
+        code = (Path(work) / f"{f.name()}.c").read_bytes()
+    lib = compile_library(code, f.name())
+    return f if lib is None else ca.external(f.name(), str(lib))
 
 
 def peak_candidate(y0, y1, y2):
@@ -504,6 +514,8 @@ def simulator(steps: int = 1600, duration: float = 0.4) -> dict:
     quantities (7 x steps+1); ``responses(x[4], p) -> r``: the peaks and energies named
     :data:`RESPONSES`. ``trajectory_u`` and ``responses_u`` take a third input ``U`` (8 x steps,
     the control input u of each step; :data:`N_U`) instead of the drop's yield forces.
+    ``responses`` is ``tail(w, D, p)`` of :func:`peak_tracker` folded ``steps - 1`` times from
+    ``start(D, p, u)``: the pieces :mod:`.lanes` runs for many drops at once.
     """
     if int(steps) != steps or steps < 3:
         raise od.InputError(f"steps must be an integer of at least 3, got {steps!r}")
@@ -523,10 +535,14 @@ def simulator(steps: int = 1600, duration: float = 0.4) -> dict:
     X, Y = run(z0, Dm, Um, h)
     Yall, Xall = ca.horzcat(y0, Y), ca.horzcat(z0, X)
     traj = ca.Function("trajectory_D", [Dm, pm, Um], [Xall[0:9, :], Xall[9:13, :], Xall[13, :], Yall])
-    # the peaks on the fly: the first step by itself, then the tracker over the remaining ones
-    z1, y1 = step(z0, Dm, Um[:, 0], h)
-    w = drop(ca.vertcat(z1, y0, y1, y0), Dm, Um[:, 1:], h)
+    # the peaks on the fly: the first step by itself (start), then the tracker over the remaining ones
+    u0 = ca.MX.sym("u0", N_U)
+    z1, y1 = step(z0, Dm, u0, h)
+    start = ca.Function("start", [Dm, pm, u0], [ca.vertcat(z1, fn["tracked"](s0, ca.DM.zeros(4), Dm, u0), y1,
+                                                           fn["tracked"](s0, ca.DM.zeros(4), Dm, u0))],
+                        ["D", "p", "u0"], ["w"])
     n = len(TRACKED)
+    w = ca.MX.sym("w", N_Z + 3 * n)
     final, y_last = w[:N_Z], w[N_Z + n:N_Z + 2 * n]
     pk = ca.fmax(w[N_Z + 2 * n:], y_last)
     m, v0, lift, g = P["m"], P["v0"], P["lift"], P["g"]
@@ -549,7 +565,8 @@ def simulator(steps: int = 1600, duration: float = 0.4) -> dict:
         "peak_inside": ca.mmin(stroke - y_last[1:5]) > 1e-9 * (1 + ca.mmax(stroke)),
     }
     assert tuple(outs) == RESPONSES
-    resp = ca.Function("responses_D", [Dm, pm, Um], [ca.vertcat(*outs.values())])
+    tail = ca.Function("tail", [w, Dm, pm], [ca.vertcat(*outs.values())], ["w", "D", "p"], ["r"])
+    resp = ca.Function("responses_D", [Dm, pm, Um], [tail(drop(start(Dm, pm, Um[:, 0]), Dm, Um[:, 1:], h), Dm, pm)])
     xm, pm = ca.MX.sym("x", 4), ca.MX.sym("p", len(names))
     D = fn["derived"](xm, pm)
     U_own = ca.repmat(fn["yield_forces"](D), 1, steps)      # the drop's own yield forces at every step
@@ -559,7 +576,7 @@ def simulator(steps: int = 1600, duration: float = 0.4) -> dict:
             "responses": ca.Function("responses", [xm, pm], [resp(D, pm, U_own)], ["x", "p"], ["r"]),
             "trajectory_u": ca.Function("trajectory_u", [xm, pm, Ug], traj(D, pm, Ug), ["x", "p", "U"], traj_names),
             "responses_u": ca.Function("responses_u", [xm, pm, Ug], [resp(D, pm, Ug)], ["x", "p", "U"], ["r"]),
-            "names": names, "h": h}
+            "start": start, "tail": tail, "names": names, "h": h, "steps": int(steps)}
 
 
 RESPONSES = ("a_peak", "n_peak", "stroke_aft_left", "stroke_aft_right", "stroke_fwd_left", "stroke_fwd_right",

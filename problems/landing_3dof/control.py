@@ -171,7 +171,8 @@ def solve(v0: float, name: str = "G", intervals: int = 40) -> dict:
     opti.set_initial(Is[1], ref["I_r"])
     opti.set_initial(A, v0 * wn)
     # expand: the NLP as SX, which IPOPT evaluates faster than the MX graph Opti builds
-    opti.solver("ipopt", {"print_time": False, "expand": True}, {"print_level": 0, "sb": "yes", "max_iter": 3000, "tol": 1e-9})
+    opti.solver("ipopt", {"print_time": False, "expand": True},
+                {"print_level": 0, "sb": "yes", "max_iter": 3000, "tol": 1e-9})
     try:
         sol = opti.solve()
         stats, ok = sol.stats(), True

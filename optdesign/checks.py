@@ -39,3 +39,32 @@ def finite_bounds(cp, who: str, hint: str = "") -> None:
     bad = [n for n, lo, hi in zip(cp.variable_names, cp.lower, cp.upper) if not (math.isfinite(lo) and math.isfinite(hi))]
     raise InputError(f"{who} needs finite bounds on every variable; {', '.join(bad)} unbounded: "
                      f"give them lower= and upper= in p.variable(...){hint}")
+
+
+def case_table(cp, cases: dict, only=None) -> dict:
+    """The load cases of :func:`optdesign.cases` checked against the compiled problem, with defaults
+    filled in; only the cases named in ``only`` when it is given."""
+    if not isinstance(cases, dict) or not cases:
+        raise InputError(f"problem {cp.name!r} has no cases: give cases={{name: {{'params': {{...}}}}}} or declare "
+                         "them in problem.metadata['cases']")
+    out = {}
+    for name, case in cases.items():
+        if not isinstance(case, dict):
+            raise InputError(f"case {name!r} must be a dict with 'params' (and optionally 'checks', 'reading')")
+        params = dict(case.get("params", {}))
+        unknown = sorted(set(params) - set(cp.parameter_names))
+        if unknown:
+            raise InputError(f"case {name!r} sets {', '.join(unknown)}, which are not parameters of {cp.name!r}; "
+                             f"parameters: {', '.join(cp.parameter_names)}")
+        checks = list(case.get("checks", cp.constraint_names))
+        bad = sorted(set(checks) - set(cp.constraint_names))
+        if bad:
+            raise InputError(f"case {name!r} checks {', '.join(bad)}, which are not constraints of {cp.name!r}; "
+                             f"constraints: {', '.join(cp.constraint_names) or 'none'}")
+        out[str(name)] = {"params": params, "checks": checks, "reading": str(case.get("reading", ""))}
+    if only:
+        missing = [n for n in only if n not in out]
+        if missing:
+            raise InputError(f"unknown case(s) {', '.join(map(repr, missing))}; cases: {', '.join(out)}")
+        out = {n: out[n] for n in only}
+    return out

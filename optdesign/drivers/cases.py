@@ -10,10 +10,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
+from ..checks import case_table
 from ..compiled import compile
-from ..errors import InputError
 from ..results import CasesResult
 from ..run import Run
 
@@ -30,29 +28,6 @@ class _CaseUnit:
     def __call__(self, pvec):
         ev = self.cp.evaluate(self.x, pvec=pvec)
         return {k: ev[k] for k in ("objectives", "constraints", "outputs")}
-
-
-def check_cases(cp, cases: dict) -> dict:
-    """Validate ``cases`` against the compiled problem; returns them with defaults filled in."""
-    if not isinstance(cases, dict) or not cases:
-        raise InputError(f"problem {cp.name!r} has no cases: give cases={{name: {{'params': {{...}}}}}} or declare "
-                         "them in problem.metadata['cases']")
-    out = {}
-    for name, case in cases.items():
-        if not isinstance(case, dict):
-            raise InputError(f"case {name!r} must be a dict with 'params' (and optionally 'checks', 'reading')")
-        params = dict(case.get("params", {}))
-        unknown = sorted(set(params) - set(cp.parameter_names))
-        if unknown:
-            raise InputError(f"case {name!r} sets {', '.join(unknown)}, which are not parameters of {cp.name!r}; "
-                             f"parameters: {', '.join(cp.parameter_names)}")
-        checks = list(case.get("checks", cp.constraint_names))
-        bad = sorted(set(checks) - set(cp.constraint_names))
-        if bad:
-            raise InputError(f"case {name!r} checks {', '.join(bad)}, which are not constraints of {cp.name!r}; "
-                             f"constraints: {', '.join(cp.constraint_names) or 'none'}")
-        out[str(name)] = {"params": params, "checks": checks, "reading": str(case.get("reading", ""))}
-    return out
 
 
 def cases(problem, cases: dict | None = None, x=None, params: dict | None = None, only=None, executor=None,
@@ -82,14 +57,8 @@ def cases(problem, cases: dict | None = None, x=None, params: dict | None = None
     """
     cp = compile(problem)
     meta = cp.problem.metadata
-    table = check_cases(cp, cases if cases is not None else meta.get("cases"))
-    if only:
-        missing = [n for n in only if n not in table]
-        if missing:
-            raise InputError(f"unknown case(s) {', '.join(map(repr, missing))}; cases: {', '.join(table)}")
-        table = {n: table[n] for n in only}
-    if x is None:
-        x = meta.get("x")
+    table = case_table(cp, cases if cases is not None else meta.get("cases"), only)
+    x = meta.get("x") if x is None else x
     xv = cp.x_vector(x) if x is not None else 0.5 * (cp.lower + cp.upper)
     shared = dict(params or {})
     pvecs = [cp.param_vector({**shared, **case["params"]}) for case in table.values()]
@@ -101,12 +70,11 @@ def cases(problem, cases: dict | None = None, x=None, params: dict | None = None
         values = run.map_units("case", _CaseUnit(cp, xv), pvecs,
                                save=lambda i, v: {"payload": v, "inputs": {"case": names[i]}},
                                load=lambda i, rec: rec["payload"], desc=f"{cp.name}: cases", label="case")
-        rows = []
+        rows = []        # pass: every checked constraint holds (to PASS_TOL) and is a number
         for (name, case), pvec, v in zip(table.items(), pvecs, values):
             margins = {c: -float(v["constraints"][c]) for c in case["checks"]}
-            finite = all(math.isfinite(m) for m in margins.values())
-            rows.append({"case": name, "params": cp.params_dict(pvec), "pass": finite and all(
-                m >= -PASS_TOL for m in margins.values()), "margins": margins, **v, "reading": case["reading"]})
-        result = CasesResult(problem=cp.name, x=cp.as_dict(cp.variable_names, xv), rows=rows,
-                             resumed=run.resumed)
-        return run.finish(result)
+            ok = all(math.isfinite(m) and m >= -PASS_TOL for m in margins.values())
+            rows.append({"case": name, "params": cp.params_dict(pvec), "pass": ok, "margins": margins, **v,
+                         "reading": case["reading"]})
+        return run.finish(CasesResult(problem=cp.name, x=cp.as_dict(cp.variable_names, xv), rows=rows,
+                                      resumed=run.resumed))

@@ -195,6 +195,9 @@ def test_lanes_are_the_fold_drop_by_drop():
         assert np.max(np.abs(fast - fold) / scale) < 1e-10
         tail = lanes.responses_batch(x[:, 5:], P[:, 5:], steps)    # the same drops in other lanes
         assert np.array_equal(tail, fast[:, 5:])
+    # loading the fast-math library leaves the process's floating point alone (subnormals kept)
+    tiny = np.array([np.finfo(float).tiny])
+    assert (tiny / 4)[0] > 0
 
 
 def test_readme_examples_run(capsys):

@@ -338,16 +338,19 @@ def compile_library(code: bytes, stem: str, flags=()):
         return None
     folder = Path(tempfile.gettempdir()) / "optdesign-native"
     folder.mkdir(exist_ok=True)
-    key = hashlib.sha1(code + " ".join(flags).encode()).hexdigest()[:16]
+    key = hashlib.sha1(code + " ".join(("separate link", *flags)).encode()).hexdigest()[:16]
     lib = folder / f"{stem}_{key}.so"
     if not lib.exists():
         with tempfile.TemporaryDirectory(dir=folder) as work:
-            src, tmp = Path(work) / f"{stem}.c", Path(work) / "lib.so"
+            src, obj, tmp = Path(work) / f"{stem}.c", Path(work) / "lib.o", Path(work) / "lib.so"
             src.write_bytes(code)
-            done = subprocess.run([cc, "-O2", "-fPIC", "-shared", *flags, str(src), "-o", str(tmp), "-lm"],
-                                  capture_output=True)
-            if done.returncode != 0:
-                return None
+            # compiled and linked apart: linked with -ffast-math, the library would bring the startup
+            # code that flushes subnormal numbers to zero in the whole process that loads it
+            link = [f for f in flags if f == "-fopenmp"]
+            for cmd in ([cc, "-O2", "-fPIC", *flags, "-c", str(src), "-o", str(obj)],
+                        [cc, "-shared", str(obj), "-o", str(tmp), *link, "-lm"]):
+                if subprocess.run(cmd, capture_output=True).returncode != 0:
+                    return None
             os.replace(tmp, lib)    # atomic: a concurrent process sees the whole library or none
     return lib
 

@@ -6,9 +6,10 @@ Here CasADi's own C code of the step (``Function.generate``) is rewritten so tha
 operation acts on :data:`LANES` drops at once (each scalar becomes a short array, each
 statement a loop the C compiler vectorises, sin/cos included), and a small C driver folds the
 step over the grid for each group of drops. The arithmetic per drop is the generated code's,
-operation for operation; ``-ffast-math`` only lets the compiler use the vector instructions
-(it changes the results at round-off level, which :func:`responses_batch`'s test compares with the
-fold).
+operation for operation; ``-ffast-math`` lets the compiler use the vector instructions (vector
+min/max, glibc's vector sin/cos) and changes the results at round-off level (the tests compare
+them with the fold); the library is linked without the fast-math startup code, so loading it
+leaves the process's floating point (subnormal numbers) as it was.
 
 The pieces around the fold stay CasADi Functions evaluated in mapped batches: the per-drop
 constants (the Bingham-rule rootfinder included), the first step (``start``) and the peaks and

@@ -552,8 +552,16 @@ def hs057(p):
     p.subject_to(0.49 * x2 - x1 * x2 - 0.09 >= 0)
 
 
-@hs(58, x0=(-2, 1), f=3.19033354957, x=(-0.786150483331, 0.618034533851), m=3,
-    notes="lower bound of x1 is -2 in [TP], -0.5 in HS (1981)")
+# The optimum is the vertex of constraints 2 and 3: x1**2 = x2 and x2**2 + x2 = 1, so x2 = (sqrt(5) - 1)/2 and
+# x1 = -sqrt(x2), where f = (1 - x1)**2. [TP]'s XEX (-0.786150483331, 0.618034533851) rounds it and violates
+# constraint 2 by 2.0e-6 (beyond the 2e-6 allowance of the runner): its FEX 3.19033354957 lies 1.0e-6 (relative)
+# below the feasible optimum 3.19033674426, so every method, SciPy's included, stopped 'inaccurate' against it.
+_X58 = (-sqrt((sqrt(5) - 1) / 2), (sqrt(5) - 1) / 2)
+
+
+@hs(58, x0=(-2, 1), f=(1 - _X58[0]) ** 2, x=_X58, m=3, digits=EXACT,
+    notes="lower bound of x1 is -2 in [TP], -0.5 in HS (1981); x* in closed form (the vertex of constraints 2 "
+          "and 3): [TP] prints f* = 3.19033354957 at a rounded x* that violates constraint 2 by 2.0e-6")
 def hs058(p):
     x1, x2 = variables(p, 2, lower=(-2, -INF), upper=(0.5, INF))
     p.minimize(rosenbrock(x1, x2))

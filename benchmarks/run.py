@@ -1,6 +1,6 @@
 """Run every benchmark side by side with its peer and report ratios.
 
-    python benchmarks/run.py [--quick] [--json FILE] [--readme README.md]
+    python benchmarks/run.py [--quick] [--json FILE] [--readme README.md] [--only bench_x ...] [--merge]
 
 Each ``benchmarks/bench_*.py`` module exposes ``run(quick=False) -> dict`` (or a list of them)
 with at least ``ours``, ``baseline``, ``ratio`` (the warm figure: how many times faster, or
@@ -8,7 +8,9 @@ better, optdesign is), ``unit`` and ``notes``, and optionally ``name``, ``target
 the warm ratio), ``ratio_cold`` and ``target_cold`` (the same from a fresh process: build,
 compile and worker start included), ``ratio_spread`` ([min, max] over the repeats) and
 ``target_max`` (a ceiling, for a ratio that is a cost fraction). ``--readme`` rewrites the
-Performance table between its markers in the README.
+Performance table between its markers in the README. ``--only`` with ``--merge`` re-measures
+some modules and keeps the other entries of the ``--json`` file; every entry records the date
+and the machine's load around its own module, and the table says the range.
 """
 from __future__ import annotations
 
@@ -47,6 +49,7 @@ def run_all(quick: bool = False, only: list[str] | None = None) -> dict:
         if only and name not in only:
             continue
         module = importlib.import_module(f"benchmarks.{name}")
+        before = os.getloadavg()[0]
         t0 = time.perf_counter()
         try:
             result = module.run(quick=quick)
@@ -55,6 +58,8 @@ def run_all(quick: bool = False, only: list[str] | None = None) -> dict:
         results = result if isinstance(result, list) else [result]
         for res in results:
             res["seconds"] = time.perf_counter() - t0
+            res["date"], res["load"] = time.strftime("%Y-%m-%d"), [before, os.getloadavg()[0]]
+            res.setdefault("module", name)
             entries[res.get("name", name)] = res
             print(f"{res.get('name', name)}: " + (f"ratio {_ratio(res['ratio'])}, cold {_ratio(res.get('ratio_cold'))}"
                                                     if "ratio" in res else res.get("skipped", "")), flush=True)
@@ -83,9 +88,24 @@ def _target(r: dict) -> str:
     return ", ".join(parts)
 
 
+def merged(old: dict, new: dict) -> dict:
+    """``old``'s entries with ``new``'s measured ones in their place (the order of the modules kept)."""
+    entries = dict(old.get("benchmarks", {}))
+    entries.update(new["benchmarks"])
+    order = sorted(entries, key=lambda k: (entries[k].get("module", k), k))
+    loads = [v for e in entries.values() for v in e.get("load", [])] or new["load"]
+    dates = sorted({e["date"] for e in entries.values() if "date" in e} | {new["date"]})
+    return dict(new, benchmarks={k: entries[k] for k in order}, load=[min(loads), max(loads)],
+                date=dates[0] if len(dates) == 1 else f"{dates[0]} to {dates[-1]}", merged=True)
+
+
 def table(report: dict) -> str:
     load = report.get("load")
-    busy = f", load average {load[0]:.1f} before and {load[1]:.1f} after (other work on the machine)" if load else ""
+    busy = ""
+    if load and report.get("merged"):
+        busy = f", load average {load[0]:.1f} to {load[1]:.1f} around the modules (other work on the machine)"
+    elif load:
+        busy = f", load average {load[0]:.1f} before and {load[1]:.1f} after (other work on the machine)"
     lines = [f"Measured on {report['machine']} ({report['date']}{', quick' if report['quick'] else ''}{busy}); "
              "`python benchmarks/run.py --json benchmarks/latest.json --readme README.md` regenerates it. "
              "Warm: optdesign and its peer already built and started, median of alternated repeats (min-max in "
@@ -119,8 +139,15 @@ def main(argv=None) -> int:
     ap.add_argument("--json", metavar="FILE", help="write the report as JSON")
     ap.add_argument("--readme", metavar="README", help="rewrite the README's Performance table")
     ap.add_argument("--only", nargs="*", help="benchmark module names (bench_...)")
+    ap.add_argument("--merge", action="store_true", help="keep the --json file's other entries")
     args = ap.parse_args(argv)
     report = run_all(quick=args.quick, only=args.only)
+    if args.merge and args.json and Path(args.json).exists():
+        old = json.loads(Path(args.json).read_text())
+        if old.get("quick") != report["quick"]:
+            print("benchmarks/run.py: --merge needs the same mode (--quick or full) as the file's", file=sys.stderr)
+            return 2
+        report = merged(old, report)
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
     if args.readme:

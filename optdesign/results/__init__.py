@@ -5,7 +5,7 @@
                    :func:`failed_result`
 ``multistart``     :class:`MultistartResult`, :class:`Optimum`
 ``genetic``        :class:`GeneticResult`, :class:`GeneticStudy`
-``pareto``         :class:`ParetoFront` and the front geometry (non-dominated filter, hypervolume)
+``pareto``         :class:`ParetoFront` and the front geometry (non-dominated filter, hypervolume, IGD+)
 ``roots``          :class:`RootResult`
 ``sweep``          :class:`SweepResult`
 ``surrogate``      :class:`SurrogateResult`
@@ -15,7 +15,8 @@ from .base import HasBest, ResultContract, jsonable, value_line, write_json, wri
 from .result import Result, failed_result, result_from_raw
 from .multistart import MultistartResult, Optimum
 from .genetic import GeneticResult, GeneticStudy, plot_generations
-from .pareto import ParetoFront, hypervolume_min, nondominated_mask, unique_rows
+from .pareto import (ParetoFront, epsilon_additive_min, hypervolume_min, igd_plus_min, nondominated_mask,
+                     unique_rows)
 from .roots import RootResult
 from .sweep import SweepResult
 from .surrogate import SurrogateResult
@@ -23,6 +24,7 @@ from .surrogate import SurrogateResult
 __all__ = [
     "ResultContract", "HasBest", "jsonable", "value_line", "write_json", "write_rows",
     "Result", "result_from_raw", "failed_result", "MultistartResult", "Optimum", "GeneticResult", "GeneticStudy",
-    "plot_generations", "ParetoFront", "hypervolume_min", "nondominated_mask", "unique_rows", "RootResult",
+    "plot_generations", "ParetoFront", "hypervolume_min", "igd_plus_min", "epsilon_additive_min", "nondominated_mask",
+    "unique_rows", "RootResult",
     "SweepResult", "SurrogateResult",
 ]

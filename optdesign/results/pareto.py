@@ -1,13 +1,12 @@
 """Pareto fronts: :class:`ParetoFront` and the front geometry it is measured with.
 
 The geometry works in minimisation form (every objective multiplied by its sign): the
-non-dominated filter, near-duplicate removal and the exact hypervolume (a sweep in 2-D, HSO
-slicing in 3-D and more).
+non-dominated filter, near-duplicate removal and the quality indicators (exact hypervolume in any
+dimension, IGD+ and the additive epsilon indicator, all from moocore).
 """
 from __future__ import annotations
 
 import csv
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,32 +18,27 @@ from .base import ResultContract, jsonable, write_json
 
 
 # -- front geometry (minimisation form: every objective multiplied by its sign) ---------------
-def nondominated_mask(Fm) -> np.ndarray:
-    """Boolean mask of the rows of ``Fm`` (n x k, minimised) that no other row dominates."""
+# Hypervolume, IGD+, the additive epsilon indicator and the non-dominated filter are moocore's
+# (the C library of Lopez-Ibanez et al., https://multi-objective.github.io/moocore/python/): exact
+# hypervolume in any dimension, and the same numbers the literature's tables are computed with.
+def _finite_rows(Fm) -> tuple[np.ndarray, np.ndarray]:
     Fm = np.atleast_2d(np.asarray(Fm, float))
-    n = Fm.shape[0]
-    if n == 0:
-        return np.zeros(0, bool)
-    if Fm.shape[1] == 2:
-        # sorted by (f0, f1), a point is dominated iff an earlier one has a smaller f1, or the same
-        # f1 with a smaller f0 (equal points do not dominate each other)
-        order = np.lexsort((Fm[:, 1], Fm[:, 0]))
-        keep = np.zeros(n, bool)
-        best1, best0 = math.inf, math.inf   # smallest f1 so far, and the smallest f0 reaching it
-        for i in order:
-            a, b = Fm[i]
-            if b < best1:
-                keep[i], best1, best0 = True, b, a
-            elif b == best1 and a == best0:
-                keep[i] = True
-        return keep
-    out = np.ones(n, bool)
-    for s in range(0, n, 256):   # blocks keep the n x n comparison small in memory
-        blk = Fm[s:s + 256]
-        le = np.all(Fm[:, None, :] <= blk[None, :, :], axis=2)   # le[j, i]: row j <= row i everywhere
-        lt = np.any(Fm[:, None, :] < blk[None, :, :], axis=2)
-        out[s:s + 256] = ~np.any(le & lt, axis=0)
-    return out
+    return Fm, np.all(np.isfinite(Fm), axis=1)
+
+
+def nondominated_mask(Fm) -> np.ndarray:
+    """Boolean mask of the rows of ``Fm`` (n x k, minimised) that no other row dominates.
+
+    Equal rows do not dominate each other (both are kept); a row with a non-finite value is
+    never kept.
+    """
+    import moocore
+
+    Fm, ok = _finite_rows(Fm)
+    keep = np.zeros(Fm.shape[0], bool)
+    if ok.any():
+        keep[ok] = moocore.is_nondominated(Fm[ok], keep_weakly=True)
+    return keep
 
 
 def unique_rows(Fm, tol) -> np.ndarray:
@@ -56,48 +50,52 @@ def unique_rows(Fm, tol) -> np.ndarray:
     return np.array(keep, int)
 
 
-def _hv2(P, ref) -> float:
-    """Exact 2-D hypervolume of points P (minimised, all strictly better than ref)."""
-    P = P[np.lexsort((P[:, 1], P[:, 0]))]
-    best1 = np.minimum.accumulate(P[:, 1])
-    nxt = np.append(P[1:, 0], ref[0])
-    return float(np.sum((nxt - P[:, 0]) * (ref[1] - best1)))
-
-
-def _hv(P, ref) -> float:
-    """Hypervolume by slicing along the last objective (HSO, While et al. 2006); exact."""
-    n, k = P.shape
-    if n == 0:
-        return 0.0
-    if k == 1:
-        return float(ref[0] - P[:, 0].min())
-    if k == 2:
-        return _hv2(P, ref)
-    P = P[np.argsort(P[:, -1], kind="stable")]
-    vol = 0.0
-    for i in range(n):
-        top = P[i + 1, -1] if i + 1 < n else ref[-1]
-        depth = top - P[i, -1]
-        if depth <= 0:
-            continue
-        Q = P[:i + 1, :-1]
-        Q = Q[nondominated_mask(Q)]
-        vol += _hv(Q, ref[:-1]) * depth
-    return float(vol)
+def _reference(ref, k: int) -> np.ndarray:
+    ref = np.asarray(ref, float).ravel()
+    if ref.size != k:
+        raise InputError(f"reference point has {ref.size} values, the front has {k} objectives")
+    return ref
 
 
 def hypervolume_min(Fm, ref) -> float:
-    """Hypervolume dominated by ``Fm`` (minimised objectives) and bounded by ``ref``."""
-    Fm = np.atleast_2d(np.asarray(Fm, float))
-    ref = np.asarray(ref, float).ravel()
+    """Hypervolume dominated by ``Fm`` (minimised objectives) and bounded by ``ref`` (moocore, exact)."""
+    import moocore
+
+    Fm, ok = _finite_rows(Fm)
     if Fm.size == 0:
         return 0.0
-    if ref.size != Fm.shape[1]:
-        raise InputError(f"reference point has {ref.size} values, the front has {Fm.shape[1]} objectives")
-    P = Fm[np.all(np.isfinite(Fm), axis=1) & np.all(Fm < ref, axis=1)]
-    if not len(P):
-        return 0.0
-    return _hv(P[nondominated_mask(P)], ref)
+    ref = _reference(ref, Fm.shape[1])
+    P = Fm[ok & np.all(Fm < ref, axis=1)]
+    return float(moocore.hypervolume(P, ref=ref)) if len(P) else 0.0
+
+
+def igd_plus_min(Fm, reference_front) -> float:
+    """IGD+ of ``Fm`` against ``reference_front`` (both minimised; Ishibuchi et al. 2015): the mean
+    over the reference points of the distance to the nearest point of ``Fm``, counting only the
+    objectives in which that point is worse. Zero for a front that weakly dominates the reference."""
+    import moocore
+
+    Fm, ok = _finite_rows(Fm)
+    R = np.atleast_2d(np.asarray(reference_front, float))
+    if not ok.any():
+        return float("inf")
+    if R.shape[1] != Fm.shape[1]:
+        raise InputError(f"the reference front has {R.shape[1]} objectives, the front has {Fm.shape[1]}")
+    return float(moocore.igd_plus(Fm[ok], ref=R))
+
+
+def epsilon_additive_min(Fm, reference_front) -> float:
+    """Additive epsilon indicator (Zitzler et al. 2003): the smallest amount by which ``Fm`` must be
+    shifted so that it weakly dominates every point of ``reference_front`` (both minimised)."""
+    import moocore
+
+    Fm, ok = _finite_rows(Fm)
+    R = np.atleast_2d(np.asarray(reference_front, float))
+    if not ok.any():
+        return float("inf")
+    if R.shape[1] != Fm.shape[1]:
+        raise InputError(f"the reference front has {R.shape[1]} objectives, the front has {Fm.shape[1]}")
+    return float(moocore.epsilon_additive(Fm[ok], ref=R))
 
 
 # -- the front -------------------------------------------------------------------------------
@@ -115,9 +113,14 @@ class ParetoFront(ResultContract):
         One :class:`~optdesign.results.Result` per point (for NSGA-II points a Result of the
         evaluation, status ``"nsga2"``).
     method : str
-        ``"nsga2"``, ``"epsilon"`` or ``"hybrid"``.
+        ``"nsga2"``, ``"nsga3"``, ``"epsilon"``, ``"nbi"`` or ``"hybrid"``.
     history : History
-        Per-generation rows (NSGA-II) and/or per-solve rows (epsilon sweep, refinement).
+        Per-generation rows (NSGA) and/or per-solve rows (anchors, sweeps, refinement).
+    nfev : int
+        Model evaluations of the whole run (see :mod:`optdesign.drivers.pareto`).
+    notes : list of str
+        What could not be done (an anchor without a feasible optimum, gaps without feasible
+        points); joined into :attr:`message`.
     """
 
     F: np.ndarray
@@ -139,6 +142,7 @@ class ParetoFront(ResultContract):
     wall_time: float = 0.0
     options: dict = field(default_factory=dict)
     objective_units: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
 
     # -- geometry ----------------------------------------------------------------------------
     @property
@@ -155,14 +159,15 @@ class ParetoFront(ResultContract):
 
     @property
     def success(self) -> bool:
-        """Whether the front holds at least one feasible non-dominated point."""
-        return len(self) > 0
+        """Whether the front holds feasible non-dominated points and nothing it needed failed (an
+        anchor without a feasible optimum leaves the front's extent unknown: not a success)."""
+        return len(self) > 0 and not any(n.startswith("no feasible anchor") for n in self.notes)
 
     @property
     def message(self) -> str:
-        if not len(self):
-            return f"{self.method}: no feasible non-dominated point was found"
-        return f"{self.method}: {len(self)} feasible non-dominated points"
+        head = (f"{self.method}: no feasible non-dominated point was found" if not len(self) else
+                f"{self.method}: {len(self)} feasible non-dominated points")
+        return "; ".join([head] + list(self.notes))
 
     def nondominated(self) -> np.ndarray:
         """Indices of the points no other point of the front dominates (all of them, normally)."""

@@ -109,6 +109,14 @@ def _quiet_options(method: str, verbose: bool) -> dict:
     raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
 
 
+def model_calls(stats: dict) -> int:
+    """Model evaluations of one nlpsol call from its statistics: every call of the objective and
+    constraint values, their gradient and Jacobian, and the Lagrangian Hessian counts one
+    (sqpmethod's ``n_call_nlp_fg``, ``n_call_nlp_jac_fg``, ``n_call_nlp_hess_l``; IPOPT's ``n_call_nlp_f``,
+    ``n_call_nlp_g``, ``n_call_nlp_grad_f``, ``n_call_nlp_jac_g``, ``n_call_nlp_hess_l``)."""
+    return int(sum(v for k, v in stats.items() if k.startswith("n_call_nlp_") and isinstance(v, (int, float))))
+
+
 def _finite_or(value: float, default: float) -> float:
     return value if math.isfinite(value) else default
 
@@ -465,11 +473,14 @@ class CompiledProblem:
             raise InputError(f"objective index {objective} out of range 0..{len(self.objective_names) - 1}")
         return int(objective)
 
-    def nlp(self, objective: int = 0, epsilon: bool = False) -> dict:
+    def nlp(self, objective: int = 0, epsilon: bool | str = False) -> dict:
         """The scaled NLP dict for nlpsol.
 
         ``p`` of the NLP is ``[parameters; objective_scale]``; with ``epsilon`` the other
         objectives (in minimisation sense, divided by their own scale) are appended to ``g``.
+        With ``epsilon="direction"`` the NLP is the direction (Pascoletti-Serafini) form of
+        every objective: variables ``[z; t]``, minimise ``t``, rows ``sign_i f_i / s_i - r_i t``
+        (bounded above by ``a_i`` per solve), ``p = [parameters; objective_scale; s; r]``.
         """
         z = self.sym.sym("z", self.nx)
         fs = self.sym.sym("fscale")
@@ -479,6 +490,11 @@ class CompiledProblem:
         obj = float(self.sign[objective]) * f[objective] / fs
         gs = g / ca.DM(self.gscale) if g.numel() else g
         rows = [gs]
+        if epsilon == "direction":
+            k = len(self.objective_names)
+            t, es, rs = self.sym.sym("t"), self.sym.sym("escale", k), self.sym.sym("r", k)
+            rows += [float(self.sign[i]) * f[i] / es[i] - rs[i] * t for i in range(k)]
+            return {"x": ca.vertcat(z, t), "p": ca.vertcat(ps, fs, es, rs), "f": t, "g": ca.vertcat(*rows)}
         if epsilon:
             others = [i for i in range(len(self.objective_names)) if i != objective]
             es = self.sym.sym("escale", len(others))
@@ -508,7 +524,7 @@ class CompiledProblem:
         nlp = self.nlp(objective, epsilon)
         rec = None
         if history:
-            rec = _IterationRecorder(self.nx, nlp["g"].numel(), nlp["p"].numel())
+            rec = _IterationRecorder(nlp["x"].numel(), nlp["g"].numel(), nlp["p"].numel())
             opts["iteration_callback"] = rec
         plugin = "sqpmethod" if method == "sqp" else method
         sink = io.StringIO()
@@ -532,21 +548,24 @@ class CompiledProblem:
 
     def solve_nlp(self, x0, pvec, method: str = "sqp", objective: int = 0, history: bool = False,
                   epsilon_upper=None, verbose: bool = False, options: dict | None = None,
-                  fallback: str | None = "ipopt") -> RawSolve:
+                  fallback: str | None = "ipopt", direction=None) -> RawSolve:
         """Solve the scaled NLP from ``x0`` (user units) and return a :class:`RawSolve`.
 
         ``epsilon_upper`` (values in user units of the other objectives, in their declared
         sense) turns on the epsilon-constraint rows: minimised objectives are bounded above,
-        maximised ones below. When an SQP solve fails with an infeasible answer, ``fallback``
-        (IPOPT, whose restoration phase finds the least-infeasible point) is tried from the same
-        start and the better of the two answers is kept; ``status`` says so.
+        maximised ones below. ``direction = (a, r, s)`` (arrays with one value per objective)
+        solves instead the direction form of :meth:`nlp`: minimise ``t`` with every objective
+        ``sign_i f_i / s_i <= a_i + r_i t`` (``f_scaled`` is then ``t``). When an SQP solve fails
+        with an infeasible answer, ``fallback`` (IPOPT, whose restoration phase finds the
+        least-infeasible point) is tried from the same start and the better of the two answers is
+        kept; ``status`` says so.
         """
-        raw = self._solve_nlp(x0, pvec, method, objective, history, epsilon_upper, verbose, options)
+        raw = self._solve_nlp(x0, pvec, method, objective, history, epsilon_upper, verbose, options, direction)
         if method != "sqp" or fallback is None or raw.solver_success:
             return raw
         if self._raw_violation(raw, pvec, epsilon_upper, objective) <= FEAS_TOL:
             return raw
-        alt = self._solve_nlp(x0, pvec, fallback, objective, history, epsilon_upper, False, None)
+        alt = self._solve_nlp(x0, pvec, fallback, objective, history, epsilon_upper, False, None, direction)
         better = alt.solver_success or (self._raw_violation(alt, pvec, epsilon_upper, objective)
                                         < self._raw_violation(raw, pvec, epsilon_upper, objective))
         if better:
@@ -562,7 +581,8 @@ class CompiledProblem:
         v = float(self.scaled_violation(g, raw.x)[0]) if self.nx else 0.0
         return v if math.isfinite(v) else math.inf
 
-    def _solve_nlp(self, x0, pvec, method, objective, history, epsilon_upper, verbose, options) -> RawSolve:
+    def _solve_nlp(self, x0, pvec, method, objective, history, epsilon_upper, verbose, options,
+                   direction=None) -> RawSolve:
         if method not in METHODS:
             raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
         objective = self.check_objective(objective)
@@ -570,13 +590,27 @@ class CompiledProblem:
         pvec = np.asarray(pvec, float)
         fscale = self.objective_scale(pvec, objective)
         if method == "slsqp":
-            if epsilon_upper is not None:
-                raise InputError("epsilon constraints are supported with method 'sqp' or 'ipopt'")
+            if epsilon_upper is not None or direction is not None:
+                raise InputError("epsilon and direction constraints are supported with method 'sqp' or 'ipopt'")
             return self._solve_slsqp(z0, pvec, fscale, objective, history)
         epsilon = epsilon_upper is not None
         lbg, ubg = self.lbg / self.gscale, self.ubg / self.gscale
         pnlp = np.concatenate([pvec, [fscale]])
-        if epsilon:
+        zl, zu = self.z_bounds()
+        if direction is not None:
+            k = len(self.objective_names)
+            a, r, scale = (np.asarray(v, float).ravel() for v in direction)
+            if not a.size == r.size == scale.size == k:
+                raise InputError(f"direction needs (a, r, s) with {k} value(s) each, one per objective")
+            epsilon = "direction"
+            lbg, ubg = np.concatenate([lbg, np.full(k, -np.inf)]), np.concatenate([ubg, a])
+            pnlp = np.concatenate([pnlp, scale, r])
+            q0 = self.sign * np.asarray(self.model(self.to_user(z0), pvec)[0], float).ravel() / scale
+            up = r > 0
+            t0 = float(np.max((q0[up] - a[up]) / r[up])) if up.any() else 0.0
+            z0 = np.append(z0, t0 if math.isfinite(t0) else 0.0)  # the start is feasible in t
+            zl, zu = np.append(zl, -np.inf), np.append(zu, np.inf)
+        elif epsilon:
             others = [i for i in range(len(self.objective_names)) if i != objective]
             eps = np.asarray(epsilon_upper, float).ravel()
             if eps.size != len(others):
@@ -589,7 +623,6 @@ class CompiledProblem:
         solver, rec = self._nlpsol(key)
         if rec is not None:
             rec.records.clear()
-        zl, zu = self.z_bounds()
         t0 = time.perf_counter()
         sink = io.StringIO()
         with contextlib.redirect_stdout(sink) if not verbose else contextlib.nullcontext():
@@ -601,10 +634,10 @@ class CompiledProblem:
                 stats = None
         wall = time.perf_counter() - t0
         stats = solver.stats() if stats is None else stats
-        zl_, zu_ = self.z_bounds()
+        xn = np.asarray(sol["x"], float).ravel()
         # Bounds are hard for the user: a failed QP can leave sqpmethod outside them.
-        z = np.clip(np.asarray(sol["x"], float).ravel(), zl_, zu_)
-        nfev = int(stats.get("n_call_nlp_fg", stats.get("n_call_nlp_f", 0)))
+        z = np.clip(xn[:self.nx], *self.z_bounds())
+        nfev = model_calls(stats)
         raw = RawSolve(
             x=self.to_user(z), z=z, f_scaled=float(sol["f"]), solver_success=bool(stats.get("success", False)),
             status=str(stats.get("return_status", "unknown")), nit=int(stats.get("iter_count", 0)), nfev=nfev,
@@ -613,7 +646,8 @@ class CompiledProblem:
         if not raw.solver_success and raw.status in _BENIGN_STOPS:
             # sqpmethod stops with a zero step at a vertex optimum before its multipliers settle;
             # a first-order certificate with fresh multipliers tells convergence from failure.
-            raw.kkt = self.kkt_certificate(z, pnlp, lbg, ubg, objective, epsilon)
+            raw.kkt = self.kkt_certificate(np.concatenate([z, xn[self.nx:]]), pnlp, lbg, ubg, objective, epsilon)
+            raw.nfev += 1  # the certificate's gradient and Jacobian call
             raw.solver_success = raw.kkt <= KKT_TOL
         if rec is not None:
             raw.history = self._history_rows(rec.records, pvec, fscale, objective)
@@ -667,12 +701,28 @@ class CompiledProblem:
         def build():
             nlp = self.nlp(objective, epsilon)
             lg = self.sym.sym("lam_g", nlp["g"].numel())
-            lx = self.sym.sym("lam_x", self.nx)
+            lx = self.sym.sym("lam_x", nlp["x"].numel())
             lag = nlp["f"] + ca.dot(lg, nlp["g"]) if nlp["g"].numel() else nlp["f"]
             return ca.Function("kkt", [nlp["x"], nlp["p"], lg, lx], [ca.gradient(lag, nlp["x"]) + lx])
 
         out = np.asarray(self.function(("kkt", objective, epsilon), build)(z, pnlp, lam_g, lam_x), float).ravel()
         return float(np.max(np.abs(out))) if out.size else 0.0
+
+    def stationarity(self, x, pvec, objective: int = 0, epsilon_upper=None) -> float:
+        """First-order residual (:meth:`kkt_certificate`) of the scaled NLP at the point ``x`` (user
+        units), with the epsilon rows of ``epsilon_upper`` (declared sense) when given: near zero
+        where no local step improves the objective without leaving the constraints."""
+        pvec = np.asarray(pvec, float)
+        z = np.clip(self.to_scaled(self.x_vector(x)), *self.z_bounds())
+        lbg, ubg = self.lbg / self.gscale, self.ubg / self.gscale
+        pnlp = np.concatenate([pvec, [self.objective_scale(pvec, objective)]])
+        if epsilon_upper is not None:
+            others = [i for i in range(len(self.objective_names)) if i != objective]
+            escale = np.array([self.objective_scale(pvec, i) for i in others])
+            lbg = np.concatenate([lbg, np.full(len(others), -np.inf)])
+            ubg = np.concatenate([ubg, self.sign[others] * np.asarray(epsilon_upper, float) / escale])
+            pnlp = np.concatenate([pnlp, escale])
+        return self.kkt_certificate(z, pnlp, lbg, ubg, objective, epsilon_upper is not None)
 
     def kkt_certificate(self, z, pnlp, lbg, ubg, objective: int = 0, epsilon: bool = False,
                         active_tol: float = 1e-7) -> float:
@@ -690,18 +740,21 @@ class CompiledProblem:
 
         gf, g, jg = (np.asarray(v, float) for v in self.function(("cert", objective, epsilon), build)(z, pnlp))
         gf, g = gf.ravel(), g.ravel()
-        jg = jg.reshape(g.size, self.nx)
+        jg = jg.reshape(g.size, len(z))
         cols = []
         for i in range(g.size):
             if lbg[i] == ubg[i]:
                 cols += [jg[i], -jg[i]]
-            elif abs(g[i] - ubg[i]) <= active_tol * max(1.0, abs(ubg[i])):
+            # (an infinite side is never active: inf <= tol * inf would say it is)
+            elif math.isfinite(ubg[i]) and abs(g[i] - ubg[i]) <= active_tol * max(1.0, abs(ubg[i])):
                 cols.append(jg[i])
-            elif abs(g[i] - lbg[i]) <= active_tol * max(1.0, abs(lbg[i])):
+            elif math.isfinite(lbg[i]) and abs(g[i] - lbg[i]) <= active_tol * max(1.0, abs(lbg[i])):
                 cols.append(-jg[i])
         zl, zu = self.z_bounds()
-        for i in range(self.nx):
-            e = np.zeros(self.nx)
+        n = len(z)  # the NLP's variables: z, and t of the direction form (unbounded)
+        zl, zu = np.append(zl, np.full(n - self.nx, -np.inf)), np.append(zu, np.full(n - self.nx, np.inf))
+        for i in range(n):
+            e = np.zeros(n)
             e[i] = 1.0
             if abs(z[i] - zu[i]) <= active_tol:
                 cols.append(e)
@@ -717,6 +770,7 @@ class CompiledProblem:
         rows, prev = [], None
         ng = len(self.constraint_names)
         for k, (z, f_scaled, g_scaled) in enumerate(records):
+            z = z[:self.nx]
             x = self.to_user(z)
             g = g_scaled[:ng] * self.gscale
             row = {"iteration": k, "objective": float(self.sign[objective] * f_scaled * fscale),

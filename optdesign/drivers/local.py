@@ -13,10 +13,10 @@ class LocalSolve:
     def __init__(self, cp, pvec, method: str, objective: int, history: bool = False):
         self.cp, self.pvec, self.method, self.objective, self.history = cp, pvec, method, objective, history
 
-    def __call__(self, x0, epsilon_upper=None, method: str | None = None) -> Result:
+    def __call__(self, x0, epsilon_upper=None, method: str | None = None, direction=None) -> Result:
         method = method or self.method
         raw = self.cp.solve_nlp(x0, self.pvec, method=method, objective=self.objective, history=self.history,
-                                epsilon_upper=epsilon_upper)
+                                epsilon_upper=epsilon_upper, direction=direction)
         return result_from_raw(self.cp, raw, self.pvec, method, self.objective, x0=x0)
 
 

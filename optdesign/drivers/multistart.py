@@ -11,6 +11,7 @@ are kept.
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -21,7 +22,7 @@ from ..results import MultistartResult, Optimum, Result, failed_result
 from ..run import Run
 from ..sampling import SAMPLERS, sample_box
 from ..study import digest
-from .local import LocalSolve, solve
+from .local import LocalSolve
 
 
 def start_points(cp: CompiledProblem, starts, sampler: str = "lhs", seed=0) -> np.ndarray:
@@ -41,6 +42,30 @@ def start_points(cp: CompiledProblem, starts, sampler: str = "lhs", seed=0) -> n
     if pts.size == 0:
         raise InputError("the list of start points is empty")
     return pts
+
+
+def epsilon_bounds(cp: CompiledProblem, objective: int, epsilon: dict | None) -> list | None:
+    """The bounds of ``epsilon`` (name -> value) as one value per other objective, in their order
+    (an objective left out is unbounded); None for no bounds."""
+    if not epsilon:
+        return None
+    others = [n for i, n in enumerate(cp.objective_names) if i != objective]
+    unknown = sorted(set(epsilon) - set(others))
+    if unknown:
+        raise InputError(f"epsilon bounds {', '.join(map(repr, unknown))}: give bounds on the other objectives "
+                         f"({', '.join(others) or 'none'}), not on the one minimised")
+    out = []
+    for i, name in enumerate(cp.objective_names):
+        if i == objective:
+            continue
+        value = epsilon.get(name, math.inf if cp.sign[i] > 0 else -math.inf)
+        try:
+            out.append(float(value))
+        except (TypeError, ValueError):
+            raise InputError(f"epsilon bound of {name!r} must be a number, got {value!r}") from None
+        if math.isnan(out[-1]):
+            raise InputError(f"epsilon bound of {name!r} is NaN")
+    return out
 
 
 def cluster_optima(cp: CompiledProblem, runs: list[Result], tol_x: float = 1e-3, tol_f: float = 1e-4,
@@ -84,11 +109,16 @@ class UnitFailure:
 
 
 class _StartUnit(LocalSolve):
-    """One start of a multistart (picklable: the executors ship the compiled problem by reference)."""
+    """One start of a multistart (picklable: the executors ship the compiled problem by reference);
+    ``epsilon`` holds the bounds on the other objectives (or None)."""
+
+    def __init__(self, cp, pvec, method: str, objective: int, epsilon=None):
+        super().__init__(cp, pvec, method, objective)
+        self.epsilon = epsilon
 
     def __call__(self, x0):
         try:
-            return super().__call__(x0)
+            return super().__call__(x0, self.epsilon)
         except Exception as exc:  # a failing model evaluation must not end the study
             message = " ".join(f"{type(exc).__name__}: {exc}".split())[:500]
             return UnitFailure(message, failed_result(self.cp, x0, message, self.method, self.pvec))
@@ -111,7 +141,8 @@ def _start_from_record(index, record):
 def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=None, resume: bool = False,
                method: str = "sqp", params: dict | None = None, objective=0, tol_x: float = 1e-3,
                tol_f: float = 1e-4, history: bool = True, progress: bool | None = None,
-               workers: int | None = None, scheduler: str | None = None) -> MultistartResult:
+               workers: int | None = None, scheduler: str | None = None,
+               epsilon: dict | None = None) -> MultistartResult:
     """Local solves from many start points; cluster the answers into distinct optima.
 
     Parameters
@@ -139,6 +170,10 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
         and their objectives by at most ``tol_f`` relative.
     history : bool
         Re-run the best start with the iteration recorder to attach its history.
+    epsilon : dict, optional
+        Bounds on the other objectives (name -> value in its declared sense: an upper bound of a
+        minimised objective, a lower bound of a maximised one), which makes every start an
+        epsilon-constraint solve (``method`` "sqp" or "ipopt").
 
     Returns
     -------
@@ -159,15 +194,20 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
     idx = cp.check_objective(objective)
     pvec = cp.param_vector(params)
     points = start_points(cp, starts, sampler, seed)
+    eps = epsilon_bounds(cp, idx, epsilon)
+    if eps is not None and method not in ("sqp", "ipopt"):
+        raise InputError(f"epsilon= bounds need method 'sqp' or 'ipopt', got {method!r}")
     n = len(points)
     sampler_name = sampler if isinstance(sampler, str) else "list"
     t0 = time.perf_counter()
     options = {"starts": n, "sampler": sampler_name, "points": digest(points), "method": method,
                "params": cp.params_dict(pvec), "objective": cp.objective_names[idx]}
+    if eps is not None:
+        options["epsilon"] = dict(zip([n for i, n in enumerate(cp.objective_names) if i != idx], eps))
     with Run(cp, "multistart", seed=seed, options=options, store=store, resume=resume, executor=executor,
              workers=workers, scheduler=scheduler, kind="start", total=n, progress=progress,
              require_seed=True) as run:
-        values = run.map_units("start", _StartUnit(cp, pvec, method, idx), list(points),
+        values = run.map_units("start", _StartUnit(cp, pvec, method, idx, eps), list(points),
                                save=lambda i, value: _start_record(cp, points[i], value), load=_start_from_record,
                                desc=f"multistart {cp.name}")
         runs = [v.result if isinstance(v, UnitFailure) else v for v in values]
@@ -176,7 +216,7 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
         best = pick_best(cp, runs, idx)
         best_index = next(i for i, r in enumerate(runs) if r is best)
         if history and best.status != "error":
-            best = solve(cp, x0=points[best_index], method=method, params=params, objective=idx, history=True)
+            best = LocalSolve(cp, pvec, method, idx, history=True)(points[best_index], eps)
             if len(best.history):
                 run.record_iterations("start", best_index, best.history.rows)
         converged = next((o.count for o in optima if best_index in o.starts), 0)

@@ -17,6 +17,7 @@ problem         n     k    m   front
 ``tnk``          2    2    2   disconnected pieces of a wavy constraint boundary
 ``constr``       2    2    2   two pieces, one on each constraint
 ``cf2``         10    2    1   three disconnected pieces of f2 = 1 - sqrt(f1), cut by the constraint
+``c2dtlz2-2``   11    2    1   three disconnected arcs of the unit circle (ends and middle)
 ``c2dtlz2``     12    3    1   four disconnected patches of the sphere (corners and centre)
 ``truss2d``      3    2    1   two pieces; the stress objective is a max() of two stresses
 =============  ====  ===  ===  =====================================================================
@@ -122,7 +123,11 @@ def dtlz2(m: int = 3, n: int = 12) -> od.Problem:
 
 
 def sphere_front(n: int, m: int = 3) -> np.ndarray:
-    """About ``n`` points of the unit sphere's positive octant (a Das-Dennis lattice projected)."""
+    """About ``n`` points of the unit sphere's positive orthant: evenly spaced angles for two
+    objectives, a Das-Dennis lattice projected onto the sphere for three."""
+    if m == 2:
+        a = np.linspace(0.0, math.pi / 2, n)
+        return np.c_[np.cos(a), np.sin(a)]
     from deap.tools import uniform_reference_points
 
     p = 1
@@ -136,24 +141,26 @@ def sphere_front(n: int, m: int = 3) -> np.ndarray:
 C2DTLZ2 = ("H. Jain, K. Deb (2014), An evolutionary many-objective optimization algorithm using "
            "reference-point based nondominated sorting approach, Part II: handling constraints and extending "
            "to an adaptive approach, IEEE Transactions on Evolutionary Computation 18(4), 602-622")
-C2_RADIUS = 0.4
+C2_RADIUS = {2: 0.2, 3: 0.4}    # Jain and Deb's r for two and three objectives
 
 
-def _c2_terms(f, r=C2_RADIUS):
+def _c2_terms(f, r):
     m = len(f)
     terms = [(f[i] - 1) ** 2 + sum(f[j] ** 2 for j in range(m) if j != i) - r**2 for i in range(m)]
     terms.append(sum((fi - 1 / math.sqrt(m)) ** 2 for fi in f) - r**2)
     return terms
 
 
-def c2dtlz2(m: int = 3, n: int = 12) -> od.Problem:
-    """C2-DTLZ2: DTLZ2 with the feasible front cut to four patches: ``min(terms) <= 0``."""
-    p = od.Problem("c2dtlz2", description="C2-DTLZ2 (Jain and Deb 2014), r = 0.4")
+def c2dtlz2(m: int = 3) -> od.Problem:
+    """C2-DTLZ2 with ``m`` objectives and ``m + 9`` variables: DTLZ2 with the feasible front cut to
+    ``m + 1`` patches (around each corner and the centre) by ``min(terms) <= 0``."""
+    n, r = m + 9, C2_RADIUS[m]
+    p = od.Problem("c2dtlz2" if m == 3 else f"c2dtlz2-{m}", description=f"C2-DTLZ2 (Jain and Deb 2014), r = {r}")
     x = [p.variable(f"x{i + 1}", 0.0, 1.0) for i in range(n)]
     f = _dtlz2_objectives(x, m)
     for i, fi in enumerate(f):
         p.minimize(fi, name=f"f{i + 1}")
-    terms = _c2_terms(f)
+    terms = _c2_terms(f, r)
     smallest = terms[0]
     for t in terms[1:]:
         smallest = ca.fmin(smallest, t)
@@ -161,10 +168,13 @@ def c2dtlz2(m: int = 3, n: int = 12) -> od.Problem:
     return p
 
 
-def c2dtlz2_front(n: int) -> np.ndarray:
-    F = sphere_front(40 * n)
-    keep = np.min(np.array(_c2_terms(list(F.T))), axis=0) <= 0
-    return _nondominated(F[keep])
+def c2dtlz2_front(m: int):
+    def front(n: int) -> np.ndarray:
+        """The unit sphere's octant sampled densely, its feasible points, non-dominated."""
+        F = sphere_front((40 if m == 3 else 20) * n, m)
+        keep = np.min(np.array(_c2_terms(list(F.T), C2_RADIUS[m])), axis=0) <= 0
+        return _nondominated(F[keep])
+    return front
 
 
 # -- Binh and Korn 1997 -----------------------------------------------------------------------
@@ -206,7 +216,7 @@ def tnk() -> od.Problem:
 def tnk_front(n: int) -> np.ndarray:
     """The boundary of c1 (r^2 = 1 + 0.1 cos 16 theta, theta = atan(x1/x2)) sampled densely, its
     points within c2, non-dominated."""
-    th = np.linspace(0.0, math.pi / 2, 200 * n)
+    th = np.linspace(0.0, math.pi / 2, 50 * n)
     r = np.sqrt(1 + 0.1 * np.cos(16 * th))
     x1, x2 = r * np.sin(th), r * np.cos(th)
     ok = (x1 - 0.5) ** 2 + (x2 - 0.5) ** 2 <= 0.5
@@ -365,7 +375,9 @@ SUITE: dict[str, SuiteProblem] = {p.name: p for p in [
     SuiteProblem("tnk", tnk, tnk_front, _pymoo_named("tnk"), TNK),
     SuiteProblem("constr", constr, constr_front, _pymoo_constr, CONSTR),
     SuiteProblem("cf2", cf2, cf2_front, _pymoo_cf2, CF2),
-    SuiteProblem("c2dtlz2", c2dtlz2, c2dtlz2_front, _pymoo_named("c2dtlz2", n_var=12, n_obj=3), C2DTLZ2),
+    SuiteProblem("c2dtlz2-2", lambda: c2dtlz2(2), c2dtlz2_front(2), _pymoo_named("c2dtlz2", n_var=11, n_obj=2),
+                 C2DTLZ2, notes="two objectives: three arcs of the quarter circle"),
+    SuiteProblem("c2dtlz2", c2dtlz2, c2dtlz2_front(3), _pymoo_named("c2dtlz2", n_var=12, n_obj=3), C2DTLZ2),
     SuiteProblem("truss2d", truss2d, truss2d_front, _pymoo_truss, TRUSS,
                  notes="the stress objective is max(sigma_AC, sigma_BC), also in the constraint"),
 ]}

@@ -7,11 +7,13 @@ the anchors (the payoff table), so that every objective spans [0, 1] along the f
 Anchors (:func:`anchors`)
     Each objective minimised alone by :func:`optdesign.multistart`, then lexicographically: every
     other objective minimised in turn (cyclic order), again by multistart, with the ones already
-    settled bounded at their optimum, so that no anchor is weakly dominated. Each multistart runs in rounds of
+    settled bounded at their optimum, so that no anchor is weakly dominated; the tie-break starts
+    from the four best distinct answers of the previous multistart. Each multistart runs in rounds of
     :data:`ROUND` starts (the first the anchor found so far or the centre of the box, then seeded
-    Latin-hypercube points) and stops once two starts agree on the best value or a round does not
-    improve it, or after :func:`anchor_budget` starts: ``4 * (1 + ceil(nx / 10))``, capped at 40
-    -- more variables, more room for local optima (a round more per ten variables).
+    Latin-hypercube points) and stops by Boender and Rinnooy Kan's Bayesian rule (:func:`_enough`:
+    eight agreeing starts for a single optimum, more the more distinct optima appear), or after
+    :func:`anchor_budget` starts: ``8 + 4 ceil(nx / 10)``, capped at 40 -- more variables, more
+    room for local optima (a round more per ten variables).
 ``epsilon`` (:func:`epsilon_front`)
     Minimise one objective with the others bounded. With two objectives, a first sweep of about
     half the budget spaces the bound evenly, each solve warm-started from its neighbour; then
@@ -55,7 +57,7 @@ from .nsga import reference_lattice
 
 ROUND = 4            # starts per multistart round of an anchor; solves per hybrid gain window
 MIN_OPEN = 1e-4      # a gap whose open parameter range is shorter than this is closed
-SQP_ITERATIONS = 20  # iteration limits of one solve on the front (see FrontSolve)
+SQP_ITERATIONS = 12  # iteration limits of one solve on the front (see FrontSolve)
 IPOPT_ITERATIONS = 30
 # sqpmethod accepts a step after 3 line-search trials (max_iter_ls) and its line search is not
 # monotone (merit_memory 4): on the fronts' indefinite Hessians (a sin term, a wavy constraint) a full
@@ -64,8 +66,27 @@ SQP_OPTIONS = {"max_iter": SQP_ITERATIONS, "max_iter_ls": 10, "merit_memory": 1}
 
 
 def anchor_budget(cp) -> int:
-    """Start budget of one anchor multistart: ``4 * (1 + ceil(nx / 10))``, at most 40."""
-    return min(40, ROUND * (1 + math.ceil(cp.nx / 10)))
+    """Start budget of one anchor multistart: ``8 + 4 ceil(nx / 10)``, at most 40."""
+    return min(40, 2 * ROUND + ROUND * math.ceil(cp.nx / 10))
+
+
+def _best_feasible(cp, runs, objective) -> Result:
+    """The feasible run of least objective (certified or not: its Result says which), else the
+    least violated one."""
+    feasible = [r for r in runs if r.feasible and math.isfinite(r.f)]
+    if feasible:
+        return min(feasible, key=lambda r: (cp.sign[objective] * r.f, not r.success))
+    return pick_best(cp, runs, objective)
+
+
+def _enough(runs, tol) -> bool:
+    """Boender and Rinnooy Kan's (1987) Bayesian stopping rule: after ``N`` successful starts that
+    found ``w`` distinct optimal values, the expected number of optima is ``w (N - 1) / (N - w - 2)``;
+    stop when fewer than half an optimum is expected to be unseen."""
+    values = sorted(r.f for r in runs if r.feasible and math.isfinite(r.f))
+    n = len(values)
+    w = sum(1 for a, b in zip([None] + values, values) if a is None or b - a > tol)
+    return n > w + 2 and w * (n - 1) / (n - w - 2) - w < 0.5
 
 
 class FrontSolve(LocalSolve):
@@ -118,12 +139,14 @@ class FrontSolve(LocalSolve):
         except Exception as exc:  # noqa: BLE001 - one failed solve must not end the front
             return failed_result(self.cp, x0, " ".join(f"{type(exc).__name__}: {exc}".split())[:300],
                                  self.method, self.pvec)
-        alt.nfev += res.nfev + 2    # (and the two evaluations of value())
-        alt.nit += res.nit
+        spent = res.nfev + alt.nfev + 2    # (and the two evaluations of value())
         alt.status = f"{alt.status} (ipopt after sqp: {res.status})"
         if res.success and alt.success:
-            return alt if self.value(_x(alt), eps, direction) < self.value(_x(res), eps, direction) else res
-        return alt if alt.success or (not res.feasible and alt.max_violation < res.max_violation) else res
+            keep = alt if self.value(_x(alt), eps, direction) < self.value(_x(res), eps, direction) else res
+        else:
+            keep = alt if alt.success or (not res.feasible and alt.max_violation < res.max_violation) else res
+        keep.nfev, keep.nit = spent, res.nit + alt.nit    # every evaluation of both counts
+        return keep
 
 
 def fm_of(cp, res: Result) -> np.ndarray:
@@ -190,30 +213,31 @@ class Context:
                                 [np.asarray(v, float).tolist() for v in direction]})
         return best
 
-    def multistart(self, objective, first, eps_min=None):
-        """The best of rounds of :data:`ROUND` starts (see the module docstring) and its count."""
+    def multistart(self, objective, first, eps_min=None, pool: bool = True):
+        """The best of rounds of :data:`ROUND` starts (see the module docstring), how many starts
+        ran and the runs that reached the best value. ``pool=False``: the ``first`` starts only."""
         cp = self.cp
         others = [i for i in range(self.k) if i != objective]
         epsilon = None if eps_min is None else {
             cp.objective_names[o]: float(cp.sign[o] * e) for o, e in zip(others, eps_min) if math.isfinite(e)}
-        pool = list(first) + list(sample_box(cp.lower, cp.upper, self.starts, "lhs", self.seed + objective,
-                                             cp.reference_x, cp.span))[:max(self.starts - len(first), 0)]
+        pool = list(first) + (list(sample_box(cp.lower, cp.upper, self.starts, "lhs", self.seed + objective,
+                                              cp.reference_x, cp.span))[:max(self.starts - len(first), 0)]
+                              if pool else [])
         scale = cp.objective_scale(self.pvec, objective)
         runs: list[Result] = []
-        best = None
         for lo in range(0, len(pool), ROUND):
             m = multistart(cp, starts=pool[lo:lo + ROUND], method=self.solver, objective=objective,
                            params=cp.params_dict(self.pvec), epsilon=epsilon or None, history=False,
                            progress=False, executor=self.run.executor, seed=self.seed)
             runs += m.runs
             self.nfev += sum(r.nfev + 1 for r in m.runs)
-            before, best = best, pick_best(cp, runs, objective)
+            best = _best_feasible(cp, runs, objective)
             tol = 1e-6 * max(abs(best.f), scale)
-            agree = sum(r.success and abs(r.f - best.f) <= tol for r in runs)
-            same = before is not None and before.success and cp.sign[objective] * (before.f - best.f) <= tol
-            if best.success and (agree >= 2 or same):
+            if best.feasible and _enough(runs, tol):
                 break
-        return best, len(runs)
+        # the best feasible runs, best first: the minimisers found, then the next-best optima
+        ranked = sorted((r for r in runs if r.feasible and math.isfinite(r.f)), key=lambda r: cp.sign[objective] * r.f)
+        return best, len(runs), ranked
 
 
 def anchors(ctx: Context) -> list[Result | None]:
@@ -221,8 +245,8 @@ def anchors(ctx: Context) -> list[Result | None]:
     cp, k = ctx.cp, ctx.k
     found: list[Result | None] = []
     for i in range(k):
-        res, used = ctx.multistart(i, [cp.reference_x])
-        if not res.success:
+        res, used, ties = ctx.multistart(i, [cp.reference_x])
+        if not res.feasible:
             found.append(None)
             ctx.notes.append(f"no feasible anchor for objective {cp.objective_names[i]!r} from {used} starts "
                              f"({res.message})")
@@ -234,11 +258,19 @@ def anchors(ctx: Context) -> list[Result | None]:
         for j in ((i + d) % k for d in range(1, k)):
             fm = fm_of(cp, res)
             bound = np.full(k, math.inf)
-            for q in settled:  # the settled objectives may not get worse (up to rounding)
-                bound[q] = fm[q] + 1e-9 * max(1.0, abs(fm[q]))
-            r, n = ctx.multistart(j, [np.array(list(res.x.values()))], np.delete(bound, j))
+            for q in settled:  # the settled objectives may not get worse (up to 1e-6 of their scale)
+                bound[q] = fm[q] + 1e-6 * max(abs(fm[q]), cp.objective_scale(ctx.pvec, q))
+            # from the best runs of the previous multistart (its minimisers, then its next-best optima,
+            # which may reach the settled optimum by a better way)
+            starts = [_x(res)]
+            for t in ties:
+                if len(starts) < ROUND and all(np.max(np.abs(cp.to_scaled(_x(t)) - cp.to_scaled(x))) > 1e-6
+                                               for x in starts):
+                    starts.append(_x(t))
+            r, n, ties = ctx.multistart(j, starts, np.delete(bound, j), pool=False)
             used += n
-            if r.success and np.all(fm_of(cp, r)[settled] <= bound[settled] * (1 + 1e-12) + 1e-12):
+            if r.feasible and np.all(fm_of(cp, r)[settled] <= bound[settled] + 1e-9 * np.abs(bound[settled])) \
+                    and fm_of(cp, r)[j] < fm[j]:
                 res = r
             settled.append(j)
         found.append(res)
@@ -351,12 +383,12 @@ def _front_2d(ctx, front, found, points, gap_tol, sweep, split, solve, value, cl
         return res
 
     budget = max(points - 2, 0)
-    chains = [[start, list(specs), start] for start, specs in sweep]   # (last answer, to do, first start)
+    chains = [[start, list(specs)] for start, specs in sweep]   # (last answer, to do)
     with ctx.run.bar(budget, f"{label} {ctx.cp.name}") as bar:
         while any(c[1] for c in chains):
             for chain in chains:
                 if chain[1]:
-                    chain[0] = attempt(chain[1].pop(0), [_x(chain[0]), _x(chain[2])], False) or chain[0]
+                    chain[0] = attempt(chain[1].pop(0), [_x(chain[0])], False) or chain[0]
                     budget -= 1
                     bar.update(1)
         for _ in range(budget):

@@ -256,8 +256,13 @@ class ParetoFront(ResultContract):
         data["history"] = self.history.to_dict()
         return write_json(data, path)
 
+    def _labels(self) -> list[str]:
+        k = len(self.senses)
+        return [f"{n} [{u}]" if u else n for n, u in zip(self.objective_names, self.objective_units or [None] * k)]
+
     def plot(self, path=None, title: str | None = None, reference: dict | None = None, label: str | None = None):
-        """The front: a scatter/line in 2-D, pairwise projections for 3+ objectives.
+        """The front: a line through the points in 2-D; for three objectives a 3-D scatter beside
+        the three pairwise projections; for more, the pairwise projections.
 
         ``reference`` maps a label to a point (sequence in the objectives' order) drawn beside
         the front. Returns the path when ``path`` is given, else the figure.
@@ -265,13 +270,27 @@ class ParetoFront(ResultContract):
         from ..plotting import new_figure, save_figure
 
         k = len(self.senses)
-        names = [f"{n} [{u}]" if u else n for n, u in
-                 zip(self.objective_names, self.objective_units or [None] * k)]
+        names = self._labels()
         knee = self.knee() if len(self) else None
         title = title or f"{self.problem}: Pareto front ({self.method}, {len(self)} points)"
         if k == 2:
             fig, ax = new_figure()
             pairs = [(ax, 0, 1)]
+        elif k == 3:
+            fig, axes = new_figure(2, 2, size=(8.4, 7.6), squeeze=False)
+            axes[0][0].remove()
+            ax3 = fig.add_subplot(2, 2, 1, projection="3d")
+            if len(self):
+                ax3.scatter(self.F[:, 0], self.F[:, 1], self.F[:, 2], s=8, c=self.F[:, 2], cmap="viridis",
+                            label=label or self.method)
+                ax3.scatter(*self.F[knee], marker="*", s=120, color="C3", label="knee")
+            for j, (lab, pt) in enumerate((reference or {}).items()):
+                ax3.scatter(*pt[:3], marker="s", s=40, color=f"C{j + 4}", label=lab)
+            ax3.set_xlabel(names[0], fontsize=8)
+            ax3.set_ylabel(names[1], fontsize=8)
+            ax3.set_zlabel(names[2], fontsize=8)
+            ax3.view_init(elev=25, azim=45)
+            pairs = [(axes[0][1], 0, 1), (axes[1][0], 0, 2), (axes[1][1], 1, 2)]
         else:
             fig, axes = new_figure(k - 1, k - 1, size=(3.2 * (k - 1), 3.0 * (k - 1)), squeeze=False)
             pairs = []
@@ -296,11 +315,50 @@ class ParetoFront(ResultContract):
         fig.suptitle(title, fontsize=10)
         return save_figure(fig, path) if path is not None else fig
 
+    def plot_parallel(self, path=None, title: str | None = None):
+        """Parallel coordinates: one vertical axis per objective, scaled from its best (bottom) to
+        its worst (top) value over the front (labelled in its own units), one line per point,
+        coloured by the first objective; the knee in red."""
+        from ..plotting import new_figure, save_figure
+
+        k = len(self.senses)
+        fig, ax = new_figure(size=(max(4.0, 1.8 * k), 4.2))
+        if len(self):
+            Fm = self.Fmin
+            lo, hi = Fm.min(axis=0), Fm.max(axis=0)
+            N = (Fm - lo) / np.where(hi > lo, hi - lo, 1.0)
+            import matplotlib.cm as cm
+
+            colours = cm.viridis(N[:, 0])
+            for i in range(len(self)):
+                ax.plot(range(k), N[i], color=colours[i], lw=0.8, alpha=0.6)
+            ax.plot(range(k), N[self.knee()], color="C3", lw=2.2, label="knee")
+            best, worst = self.ideal(), self.nadir()
+            for j in range(k):
+                ax.annotate(f"{best[j]:.4g}", (j, 0), xytext=(0, -12), textcoords="offset points", ha="center",
+                            fontsize=7)
+                ax.annotate(f"{worst[j]:.4g}", (j, 1), xytext=(0, 5), textcoords="offset points", ha="center",
+                            fontsize=7)
+            ax.legend(fontsize=8, loc="upper right")
+        ax.set_xticks(range(k))
+        ax.set_xticklabels(self._labels(), fontsize=8)
+        ax.set_yticks([0, 1])
+        ax.set_yticklabels(["best", "worst"])
+        ax.set_xlim(-0.3, k - 0.7)
+        ax.set_ylim(-0.12, 1.12)
+        for j in range(k):
+            ax.axvline(j, color="0.5", lw=0.6)
+        ax.set_title(title or f"{self.problem}: Pareto front ({self.method}, {len(self)} points)", fontsize=10)
+        return save_figure(fig, path) if path is not None else fig
+
     def save(self, directory) -> list[Path]:
-        """Write ``front.csv``, ``front.png`` and (when there is one) ``pareto_history.csv``."""
+        """Write ``front.csv``, ``front.png``, for three or more objectives ``front_parallel.png``,
+        and (when there is one) ``pareto_history.csv``."""
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
         paths = [self.to_csv(directory / "front.csv"), self.plot(directory / "front.png")]
+        if len(self.senses) >= 3:
+            paths.append(self.plot_parallel(directory / "front_parallel.png"))
         if len(self.history):
             paths.append(self.history.to_csv(directory / "pareto_history.csv"))
         return paths

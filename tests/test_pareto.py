@@ -91,6 +91,40 @@ def test_nsga2_keeps_deb_feasibility(problem):
 
 
 # -- hypervolume, non-domination and knee on hand examples ------------------------------------
+def _hv2_sweep(P, ref):
+    """Exact 2-D hypervolume by a sweep (an oracle independent of moocore)."""
+    P = np.asarray(P, float)
+    P = P[np.all(P < ref, axis=1)]
+    P = P[np.lexsort((P[:, 1], P[:, 0]))]
+    vol, best = 0.0, ref[1]
+    for i, (a, b) in enumerate(P):
+        nxt = P[i + 1, 0] if i + 1 < len(P) else ref[0]
+        best = min(best, b)
+        vol += (nxt - a) * (ref[1] - best)
+    return vol
+
+
+def test_moocore_hypervolume_matches_the_2d_sweep():
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        P = rng.random((30, 2))
+        assert hypervolume_min(P, (1.1, 1.2)) == pytest.approx(_hv2_sweep(P, (1.1, 1.2)), rel=1e-12)
+
+
+def test_igd_plus_and_epsilon_by_hand():
+    from optdesign.results import epsilon_additive_min, igd_plus_min
+
+    R = np.array([[0.0, 1.0], [0.5, 0.5], [1.0, 0.0]])
+    assert igd_plus_min(R, R) == 0.0
+    # shifted by (0.1, 0.2): every reference point is 0.1 and 0.2 away in the worse objectives
+    assert igd_plus_min(R + [0.1, 0.2], R) == pytest.approx(np.hypot(0.1, 0.2))
+    assert epsilon_additive_min(R + [0.1, 0.2], R) == pytest.approx(0.2)
+    # a point better than the reference in one objective counts only its worse one (IGD+, not IGD)
+    assert igd_plus_min(np.array([[0.4, 0.6]]), np.array([[0.5, 0.5]])) == pytest.approx(0.1)
+    with pytest.raises(od.InputError, match="objectives"):
+        igd_plus_min(R, np.zeros((2, 3)))
+
+
 def test_hypervolume_2d_hand_example():
     F = np.array([[1.0, 3.0], [2.0, 2.0], [3.0, 1.0], [2.5, 2.5]])   # the last one is dominated
     # union of boxes to (4, 4): 3*1 + 2*1 + 1*1 ... by columns: [1,2]x3 + [2,3]x2 + [3,4]x3 -> 3+2+3
@@ -199,8 +233,12 @@ def test_bad_input(problem):
         od.pareto(problem, method="epsilon", generations=5)
     with pytest.raises(od.InputError, match="points"):
         od.pareto(problem, points=1)
-    with pytest.raises(od.InputError, match="executor"):
-        od.pareto(problem, method="epsilon", executor="process")
+    with pytest.raises(od.InputError, match="points"):
+        od.pareto(problem, method="nbi", points=2)      # the anchors and at least one more
+    with pytest.raises(od.InputError, match="gap_tol"):
+        od.pareto(problem, method="epsilon", gap_tol=-1)
+    with pytest.raises(od.InputError, match="generations"):
+        od.pareto(problem, method="nbi", generations=5)
 
 
 def test_store_records_front(problem, tmp_path):
@@ -208,9 +246,10 @@ def test_store_records_front(problem, tmp_path):
 
     store = tmp_path / "pareto.sqlite"
     front = od.pareto(problem, method="epsilon", points=12, store=store)
+    solves = sum(r["stage"] == "epsilon" for r in front.history.rows)
     s = Study.open(store, problem=problem, driver="pareto", seed=0, options=front.options, resume=True)
     try:
-        assert s.count("pareto") == len(front) and s.count("solve") == 10
+        assert s.count("pareto") == len(front) and s.count("solve") == solves >= 10
     finally:
         s.close()
     again = od.pareto(problem, method="epsilon", points=12, store=store, resume=True)
@@ -236,7 +275,7 @@ def test_passive_ea_front_contains_designs_d_and_f():
 
 
 def test_epsilon_grid_is_a_snake_over_the_right_axes():
-    from optdesign.drivers.pareto import _grid
+    from optdesign.drivers.scalarised import _snake
 
-    g = np.array(_grid([0.0, 10.0], [1.0, 20.0], [3, 2]))
+    g = np.array(_snake([np.linspace(0, 1, 3), np.array([10.0, 20.0])]))
     assert g.tolist() == [[0, 10], [0, 20], [0.5, 20], [0.5, 10], [1, 10], [1, 20]]

@@ -22,9 +22,10 @@ Anchors (:func:`anchors`)
     is spent. A solve at bound ``s`` that lands at ``q < s`` proves that no Pareto point has its
     bounded objective in ``(q, s]``; those intervals are closed, and a gap whose parameter range
     is closed is a gap of a disconnected front, left alone. With three or more objectives the
-    bounds form a snake-ordered grid; a cell is skipped when a solved cell already covers it (its
-    point meets the cell's bounds and the cell's bounds are within the solved ones) or when it
-    lies below a cell found infeasible.
+    bounds form a snake-ordered grid, made finer (each axis's spacing halved) while the budget
+    lasts; a cell is skipped when a solved cell already covers it (its point meets the cell's
+    bounds and the cell's bounds are within the solved ones) or when it lies below a cell found
+    infeasible.
 ``nbi`` (:func:`nbi_front`)
     Normal-boundary intersection (Das and Dennis, SIAM J. Optim. 8(3), 1998) in its inequality
     (Pascoletti-Serafini) form: for a point ``a = Phi beta`` of the convex hull of the normalised
@@ -258,8 +259,8 @@ def anchors(ctx: Context) -> list[Result | None]:
         for j in ((i + d) % k for d in range(1, k)):
             fm = fm_of(cp, res)
             bound = np.full(k, math.inf)
-            for q in settled:  # the settled objectives may not get worse (up to 1e-6 of their scale)
-                bound[q] = fm[q] + 1e-6 * max(abs(fm[q]), cp.objective_scale(ctx.pvec, q))
+            for q in settled:  # the settled objectives may not get worse (up to 1e-8 of their scale)
+                bound[q] = fm[q] + 1e-8 * max(abs(fm[q]), cp.objective_scale(ctx.pvec, q))
             # from the best runs of the previous multistart (its minimisers, then its next-best optima,
             # which may reach the settled optimum by a better way)
             starts = [_x(res)]
@@ -464,29 +465,39 @@ def epsilon_front(ctx, found, points, objective, gap_tol) -> list[Result]:
                          closure, "epsilon")
 
     others = [i for i in range(k) if i != objective]
-    n_axis = max(2, int(round(max(points - k, 1) ** (1.0 / (k - 1)))))
-    grid = _snake([np.linspace(1.0, 0.0, n_axis)] * (k - 1))     # from the loosest bounds: they tighten
+    budget = max(points - k, 1)
+    n_axis = max(2, int(round(budget ** (1.0 / (k - 1)))))
     results = list(found)
     covered: list[tuple[np.ndarray, np.ndarray]] = []     # (cell bounds, point's values) of solved cells
     infeasible: list[np.ndarray] = []
+    seen: set[tuple] = set()
     prev = found[objective]
-    skipped = 0
-    with ctx.run.bar(len(grid), f"epsilon {cp.name}") as bar:
-        for s in grid:
-            if any(np.all(v <= s + 1e-12) and np.all(s <= c + 1e-12) for c, v in covered) or \
-                    any(np.all(s <= c + 1e-12) for c in infeasible):
-                skipped += 1
+    solves = skipped = 0
+    with ctx.run.bar(budget, f"epsilon {cp.name}") as bar:
+        # grids of 2^l (n - 1) + 1 cells per axis, from the loosest bounds (so that they tighten), each
+        # finer one solving only its new cells, until the budget is spent
+        while solves < budget and n_axis <= 4 * budget:
+            for s in _snake([np.linspace(1.0, 0.0, n_axis)] * (k - 1)):
+                key = tuple(np.round(s, 12))
+                if key in seen or solves >= budget:
+                    continue
+                seen.add(key)
+                if any(np.all(v <= s + 1e-12) and np.all(s <= c + 1e-12) for c, v in covered) or \
+                        any(np.all(s <= c + 1e-12) for c in infeasible):
+                    skipped += 1    # the answer is known (a covering cell's), or there is none
+                    continue
+                res = solve((objective, others, s), [_x(prev)])
+                solves += 1
                 bar.update(1)
-                continue
-            res = solve((objective, others, s), [_x(prev)])
-            if res is None:
-                infeasible.append(s)
-            else:
-                covered.append((s, norm(fm_of(cp, res))[others]))
-                results.append(res)
-                prev = res
-            bar.update(1)
-    ctx.log.append({"stage": "grid", "cells": len(grid), "skipped": skipped, "infeasible": len(infeasible)})
+                if res is None:
+                    infeasible.append(s)   # (a failed solve is taken for an empty cell)
+                else:
+                    covered.append((s, norm(fm_of(cp, res))[others]))
+                    results.append(res)
+                    prev = res
+            n_axis = 2 * n_axis - 1
+    ctx.log.append({"stage": "grid", "cells": len(seen), "solved": solves, "skipped": skipped,
+                    "infeasible": len(infeasible), "finest": (n_axis + 1) // 2})
     return results
 
 

@@ -346,7 +346,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", metavar="S1,S2,...", help="one GA per seed, each polished by SQP (Table 4.5 study)")
     add_exec(p)
     p = add("pareto", cmd_pareto, "Pareto front of a multi-objective problem")
-    p.add_argument("--method", default="nsga2", choices=["nsga2", "epsilon", "hybrid"])
+    p.add_argument("--method", default="nsga2", choices=["nsga2", "nsga3", "epsilon", "nbi", "hybrid"])
     p.add_argument("--points", type=_positive_int, default=50)
     p.add_argument("--generations", type=_positive_int)
     p.add_argument("--seed", type=int, default=0)

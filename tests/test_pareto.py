@@ -279,3 +279,139 @@ def test_epsilon_grid_is_a_snake_over_the_right_axes():
 
     g = np.array(_snake([np.linspace(0, 1, 3), np.array([10.0, 20.0])]))
     assert g.tolist() == [[0, 10], [0, 20], [0.5, 20], [0.5, 10], [1, 10], [1, 20]]
+
+
+# -- the gradient-based fronts (issue 14) ----------------------------------------------------
+def _readme_block(after: str) -> str:
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    return re.search(r"```python\n(.*?)```", text[text.index(after):], re.S).group(1)
+
+
+def test_readme_pareto_example_runs():
+    scope: dict = {}
+    exec(_readme_block("## Pareto fronts"), scope)      # noqa: S102 - the README's own code
+    front = scope["front"]
+    assert front.method == "nbi" and len(front) >= 15 and front.success
+
+
+@pytest.mark.parametrize("method", ["epsilon", "nbi"])
+def test_binh_korn_40_points_reach_the_analytic_front(problem, method):
+    # issue 14: 40 points evenly placed along the front give 0.9885 of the analytic hypervolume
+    front = od.pareto(problem, method=method, points=40)
+    assert len(front) == 40 and front.success
+    ratio = front.hypervolume(REF) / bnh_true_hypervolume()
+    assert 0.988 <= ratio <= 1.0 + 1e-9, ratio
+    # the points are spread along the front: no gap more than twice the median in normalised space
+    N = (front.Fmin - front.Fmin.min(axis=0)) / np.ptp(front.Fmin, axis=0)
+    d = np.linalg.norm(np.diff(N[np.argsort(N[:, 0])], axis=0), axis=1)
+    assert d.max() <= 2.0 * np.median(d), (d.max(), np.median(d))
+
+
+def test_adaptive_epsilon_leaves_the_gaps_of_a_disconnected_front():
+    from benchmarks.pareto_suite.problems import SUITE
+
+    sp = SUITE["tnk"]       # the front is five pieces of a wavy constraint boundary
+    front = od.pareto(sp.build(), method="epsilon", points=40)
+    exact = sp.front(400)
+    assert front.igd_plus(exact) < 0.01
+    assert "gap(s) of the front hold no feasible Pareto point" in front.message
+    gaps = next(r for r in front.history.rows if r["stage"] == "gaps")
+    assert gaps["disconnected"] >= 1
+    # every point lies on the exact front (the boundary of c1, within c2)
+    c1 = front.X[:, 0] ** 2 + front.X[:, 1] ** 2 - 1 - 0.1 * np.cos(16 * np.arctan2(front.X[:, 0], front.X[:, 1]))
+    assert np.all(np.abs(c1) < 1e-5)
+
+
+def test_anchors_are_global_and_not_weakly_dominated(problem):
+    front = od.pareto(problem, method="nbi", points=10)
+    anchors = [r for r in front.history.rows if r["stage"] == "anchor"]
+    assert [a["objective"] for a in anchors] == ["f1", "f2"] and all(a["success"] for a in anchors)
+    # Binh-Korn: f1 = 0 at the origin (where f2 = 50), f2 = 4 at (5, 3) (where f1 = 136); the tie-break
+    # keeps the first objective within 1e-8 of its scale, and the anchor on the exact front there
+    a0, a1 = anchors
+    assert a0["f1"] == pytest.approx(0.0, abs=1e-6) and a0["f2"] == pytest.approx(2 * ((a0["f1"] / 8) ** 0.5 - 5) ** 2)
+    assert a1["f2"] == pytest.approx(4.0, abs=1e-6) and a1["f1"] == pytest.approx(4 * (5 - (a1["f2"] - 4) ** 0.5) ** 2 + 36)
+    assert all(a["starts"] >= 8 for a in anchors)       # Boender and Rinnooy Kan: eight agreeing starts
+
+
+def test_no_feasible_anchor_is_said_and_nothing_raises():
+    p = od.Problem("nowhere")
+    x = p.variable("x", 0.0, 1.0)
+    p.minimize(x, name="a")
+    p.minimize((x - 1) ** 2, name="b")
+    p.subject_to(x >= 2.0, name="beyond")          # no feasible point in the box
+    for method in ("epsilon", "nbi"):
+        front = od.pareto(p, method=method, points=6)
+        assert len(front) == 0 and not front.success
+        assert "no feasible anchor for objective 'a'" in front.message and "'beyond'" in front.message
+        assert front.nfev > 0
+
+
+def test_hybrid_refines_only_where_it_pays(problem):
+    ga = od.pareto(problem, method="nsga2", points=60, generations=30, seed=2)
+    hyb = od.pareto(problem, method="hybrid", points=60, generations=30, seed=2)
+    summary = next(r for r in hyb.history.rows if r["stage"] == "refine-summary")
+    assert summary["solves"] < summary["points"]          # stopped on its gains, or skipped points
+    assert summary["candidates"] + summary["critical"] + summary["crowded"] >= summary["points"]
+    assert hyb.hypervolume(REF) >= ga.hypervolume(REF) - 1e-9
+    gains = [r["hv_gain"] for r in hyb.history.rows if r["stage"] == "refine"]
+    assert len(gains) == summary["solves"] and all(g >= 0 for g in gains)
+    # an unrefined GA point is feasible but not certified, and says so
+    ga_points = [r for r in hyb.results if r.nit == 0]
+    assert ga_points and all(r.feasible and not r.success and "not certified" in r.message for r in ga_points)
+
+
+def test_three_objective_fronts_and_plots(tmp_path):
+    p = od.Problem("paraboloids")
+    a = p.variable("a", 0.0, 1.0)
+    b = p.variable("b", 0.0, 1.0)
+    p.minimize(a**2 + b**2, name="f1")
+    p.minimize((a - 1) ** 2 + b**2, name="f2")
+    p.minimize(a**2 + (b - 1) ** 2, name="f3")
+    nbi = od.pareto(p, method="nbi", points=28)
+    eps = od.pareto(p, method="epsilon", points=28)
+    ga = od.pareto(p, method="nsga3", points=28, generations=40, seed=1)
+    for front in (nbi, eps, ga):
+        assert np.all(nondominated_mask(front.Fmin))
+    # the Pareto set is the triangle a, b >= 0, a + b <= 1 (the hull of the three minimisers)
+    assert np.all(nbi.X.sum(axis=1) <= 1 + 1e-6)
+    assert len(nbi) >= 20 and len(eps) >= 15 and len(ga) >= 20
+    ref = (2.2, 2.2, 2.2)
+    assert nbi.hypervolume(ref) >= 0.97 * ga.hypervolume(ref)
+    fig = nbi.plot()
+    assert len(fig.axes) == 4 and fig.axes[-1].name == "3d"
+    paths = nbi.save(tmp_path / "front3")
+    assert {"front.png", "front_parallel.png", "front.csv"} <= {q.name for q in paths}
+
+
+def test_nsga3_reference_lattice():
+    from optdesign.drivers.nsga import reference_lattice
+
+    L = reference_lattice(3, 91)
+    assert L.shape == (91, 3) and np.allclose(L.sum(axis=1), 1.0)     # 12 divisions: C(14, 2) = 91
+    assert reference_lattice(2, 100).shape == (100, 2) and reference_lattice(3, 3).shape == (3, 3)
+
+
+def test_multistart_with_epsilon_bounds(problem):
+    m = od.multistart(problem, starts=6, objective=0, epsilon={"f2": 10.0}, history=False)
+    # on the front x = y: 2 (x - 5)^2 = 10 -> x = 5 - sqrt 5, f1 = 8 x^2
+    assert m.best.success and m.best.objectives["f2"] <= 10.0 + 1e-6
+    assert m.best.f == pytest.approx(8 * (5 - 5**0.5) ** 2, rel=1e-6)
+    with pytest.raises(od.InputError, match="other objectives"):
+        od.multistart(problem, starts=2, objective=0, epsilon={"f1": 1.0})
+
+
+def test_nfev_counts_every_model_call():
+    from optdesign.compiled import model_calls
+
+    stats = {"n_call_nlp_fg": 5, "n_call_nlp_jac_fg": 4, "n_call_nlp_hess_l": 3, "n_call_QP": 9, "iter_count": 3}
+    assert model_calls(stats) == 12          # values, Jacobians and Hessians; not the QPs
+    p = bnh()
+    r = od.solve(p, x0=[1.0, 1.0], method="ipopt")
+    s = od.compile(p).solver("ipopt", history=True).stats()   # the solver od.solve used
+    assert r.nfev == sum(v for k, v in s.items() if k.startswith("n_call_nlp_")) > r.nit
+    front = od.pareto(p, method="epsilon", points=8)
+    assert front.nfev >= sum(res.nfev for res in front.results) + len(front)

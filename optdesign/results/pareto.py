@@ -191,7 +191,7 @@ class ParetoFront(ResultContract):
         """Hypervolume dominated by the front up to ``ref`` (declared sense; default
         :meth:`default_reference`). A reference value of a maximised objective is a lower bound.
 
-        Exact: a sweep in 2-D, HSO slicing for 3 or more objectives.
+        Exact in any dimension (moocore).
         """
         if not len(self):
             return 0.0
@@ -200,6 +200,29 @@ class ParetoFront(ResultContract):
             raise InputError(f"reference point {ref.tolist()} has {ref.size} values; the front has "
                              f"{len(self.senses)} objectives ({', '.join(self.objective_names)})")
         return hypervolume_min(self.Fmin, self.sign * ref)
+
+    def _reference_front(self, reference_front) -> np.ndarray:
+        R = np.atleast_2d(np.asarray(reference_front, float))
+        if R.shape[1] != len(self.senses):
+            raise InputError(f"the reference front has {R.shape[1]} objectives; the front has {len(self.senses)} "
+                             f"({', '.join(self.objective_names)})")
+        return R * self.sign
+
+    def igd_plus(self, reference_front) -> float:
+        """IGD+ of the front against ``reference_front`` (rows of objectives in their declared sense,
+        e.g. the exact front sampled): the mean distance from each reference point to the front,
+        counting only the objectives in which the front is worse (moocore). Objectives are taken as
+        they are: scale them first when their units differ."""
+        if not len(self):
+            return float("inf")
+        return igd_plus_min(self.Fmin, self._reference_front(reference_front))
+
+    def epsilon_indicator(self, reference_front) -> float:
+        """The additive epsilon indicator of the front against ``reference_front`` (declared sense):
+        how far the front must be shifted to weakly dominate every reference point (moocore)."""
+        if not len(self):
+            return float("inf")
+        return epsilon_additive_min(self.Fmin, self._reference_front(reference_front))
 
     def knee(self) -> int:
         """Index of the knee: objectives normalised to [0, 1] over the front, the point farthest
@@ -240,7 +263,7 @@ class ParetoFront(ResultContract):
         out = {"method": self.method, "problem": self.problem, "points": len(self),
                "objective_names": list(self.objective_names), "senses": list(self.senses),
                "variable_names": list(self.variable_names), "seed": self.seed, "params": self.params,
-               "nfev": self.nfev, "wall_time": self.wall_time, "options": self.options,
+               "nfev": self.nfev, "wall_time": self.wall_time, "options": self.options, "notes": list(self.notes),
                "front": self.table()}
         if len(self):
             ref = self.default_reference()

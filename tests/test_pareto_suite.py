@@ -36,7 +36,8 @@ def test_exact_front_equals_pymoos(name):
     sp = SUITE[name]
     ours, theirs = sp.front(2000), np.atleast_2d(sp.pymoo().pareto_front())
     span = np.ptp(ours, axis=0)
-    assert igd_plus_min(ours / span, theirs / span) < 2e-3
+    step = 2e-3 if ours.shape[1] == 2 else 1e-2        # our sampling's spacing: 1/1000, or a 61-division lattice
+    assert igd_plus_min(ours / span, theirs / span) < step
     if name.startswith(("dtlz2", "c2dtlz2")):      # and ours lies on the unit sphere
         assert np.allclose(np.linalg.norm(ours, axis=1), 1.0)
 

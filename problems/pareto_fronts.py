@@ -158,7 +158,9 @@ def _crosstube(out: Path, quick: bool) -> dict:
     gens = 40 if quick else 100
     # NSGA-II's row reports its budget-limited front, so a quick run spends the same budget on it
     ga = od.pareto(p, method="nsga2", points=80, generations=100, seed=0)
-    hyb = od.pareto(p, method="hybrid", points=n, generations=gens, seed=0)   # the same GA front, refined
+    # the same GA front, every point that is not Pareto-critical refined (refine_tol=0: the row checks
+    # that the refined front passes through the constrained optimum, not what the refinement gains)
+    hyb = od.pareto(p, method="hybrid", points=n, generations=gens, seed=0, refine_tol=0.0)
     eps.save(out / "crosstube_epsilon")
     single = od.solve(build(), x0=np.array(THESIS["starts_mm"][0]) / 1000)
     sea = {lab: _interp(fr, 0.350, 1, 0) for lab, fr in (("epsilon", eps), ("nsga2", ga), ("hybrid", hyb))}

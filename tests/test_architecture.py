@@ -4,8 +4,9 @@
   works because one side imports late is still a cycle);
 * no module imports another module's underscore name, and none reads an underscore attribute
   of an object other than ``self``/``cls`` (what modules share is public where it lives);
-* ``drivers/`` holds algorithms only: at most 75 % of the 3643 lines it had before the run loop
-  and the result classes moved out.
+* ``drivers/`` holds algorithms only: no driver imports the study store, the executors, signal
+  handling or progress bars (the run loop's), and the driver modules of that time hold at most
+  75 % of the 3643 lines they had before the run loop and the result classes moved out.
 """
 from __future__ import annotations
 
@@ -133,6 +134,31 @@ def test_no_module_reads_an_underscore_attribute_of_another_object():
     assert bad == []
 
 
+#: the driver modules there were when the run loop and the result classes moved out of drivers/
+DRIVERS_BEFORE = ("__init__", "genetic", "local", "multistart", "pareto", "roots", "surrogate", "sweep")
+#: what the run loop owns (run.py): no driver touches it itself
+LIFECYCLE_MODULES = {"signal", "threading", "sqlite3", "tqdm", "tqdm.auto", "optdesign.execution"}
+LIFECYCLE_NAMES = {"Study", "StudyInterrupted", "get_executor", "InterruptGuard", "Progress.bar"}
+
+
 def test_drivers_hold_algorithms_only():
-    lines = sum(len(p.read_text().splitlines()) for p in (PACKAGE / "drivers").glob("*.py"))
+    # the modules that existed then stay within 75 % of their old size; modules added since (NSGA-III,
+    # NBI, adaptive epsilon) are held to the property itself below
+    lines = sum(len((PACKAGE / "drivers" / f"{m}.py").read_text().splitlines()) for m in DRIVERS_BEFORE
+                if (PACKAGE / "drivers" / f"{m}.py").exists())
     assert lines <= 0.75 * DRIVERS_LINES_BEFORE, f"drivers/ has {lines} lines"
+    mods = modules()
+    bad = []
+    for name, path in mods.items():
+        if not name.startswith("optdesign.drivers"):
+            continue
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                bad += [f"{name}: import {a.name}" for a in node.names if a.name in LIFECYCLE_MODULES]
+            elif isinstance(node, ast.ImportFrom):
+                source = resolve(node, name, path.name == "__init__.py")
+                if source in LIFECYCLE_MODULES:
+                    bad.append(f"{name}: from {source}")
+                bad += [f"{name}: {a.name} from {source}" for a in node.names if a.name in LIFECYCLE_NAMES]
+    assert bad == [], "drivers own no lifecycle (run.py does): " + "; ".join(bad)

@@ -355,7 +355,7 @@ def test_hybrid_refines_only_where_it_pays(problem):
     hyb = od.pareto(problem, method="hybrid", points=60, generations=30, seed=2)
     summary = next(r for r in hyb.history.rows if r["stage"] == "refine-summary")
     assert summary["solves"] < summary["points"]          # stopped on its gains, or skipped points
-    assert summary["candidates"] + summary["critical"] + summary["crowded"] >= summary["points"]
+    assert summary["candidates"] + summary["critical"] == summary["points"]
     assert hyb.hypervolume(REF) >= ga.hypervolume(REF) - 1e-9
     gains = [r["hv_gain"] for r in hyb.history.rows if r["stage"] == "refine"]
     assert len(gains) == summary["solves"] and all(g >= 0 for g in gains)

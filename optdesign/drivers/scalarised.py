@@ -39,10 +39,11 @@ Anchors (:func:`anchors`)
 Refinement (:func:`refine`)
     The hybrid's SQP step from an NSGA-II front, only where it pays: a point is refined only when
     it is not first-order Pareto-critical (the KKT residual of its epsilon problem at its own
-    levels, :meth:`~optdesign.compiled.CompiledProblem.stationarity`) and not crowded (closer to
-    its nearest neighbour than half the median spacing), the least critical first; refinement
-    stops when the hypervolume gained per solve, averaged over the last :data:`ROUND` solves,
-    falls below ``refine_tol`` of the front's hypervolume.
+    levels, :meth:`~optdesign.compiled.CompiledProblem.stationarity`), the least critical first
+    and crowded points (closer to their nearest neighbour than half the median spacing) last;
+    refinement stops when the hypervolume gained per solve, averaged over the last :data:`ROUND`
+    solves, falls below ``refine_tol`` of the front's hypervolume (``refine_tol=0``: every point
+    that is not critical is refined).
 """
 from __future__ import annotations
 
@@ -611,7 +612,8 @@ def refine(ctx, X, objective, refine_tol) -> tuple[list, int]:
     residual = np.array([cp.stationarity(X[i], pvec, objective, [cp.sign[o] * Fm[i, o] for o in others])
                          for i in range(len(X))])
     ctx.nfev += len(X)
-    todo = [i for i in np.argsort(-residual, kind="stable") if residual[i] > 1e-6 and not crowded[i]]
+    # the least critical first, crowded points last (moving one of them adds little hypervolume)
+    todo = [i for i in sorted(range(len(X)), key=lambda i: (bool(crowded[i]), -residual[i])) if residual[i] > 1e-6]
     out: list = [None] * len(X)
     current = N.copy()
     hv = hypervolume_min(current, ref)

@@ -1,11 +1,11 @@
-"""Pareto fronts on Binh-Korn: od.pareto (NSGA-II, epsilon SQP, hybrid) against pymoo's NSGA-II.
+"""Pareto fronts on Binh-Korn: od.pareto (NSGA-II, epsilon SQP, NBI, hybrid) against pymoo's NSGA-II.
 
 Same budget for both NSGA-IIs: a population of ``points`` for ``generations`` generations after the
 initial one (pymoo's ``n_gen`` counts the initial population, so it gets ``generations + 1``);
 pymoo evaluates the vectorised NumPy problem, optdesign the compiled CasADi problem in one mapped
 call. The quality measure is the hypervolume (reference (140, 50)) as a fraction of the true
 front's, which is integrated analytically. ``ours``/``baseline`` are those fractions for the
-NSGA-IIs; the times, the evaluations and the epsilon and hybrid methods are reported beside them.
+NSGA-IIs; the times, the evaluations and the epsilon, NBI and hybrid methods are reported beside them.
 """
 from __future__ import annotations
 
@@ -49,6 +49,7 @@ def run(quick: bool = False) -> dict:
     p = bnh()
     true = true_hypervolume()
     od.pareto(p, method="nsga2", points=points, generations=2, seed=99)   # compile and warm once
+    _pymoo(points, 2, 99)                                                  # and warm pymoo the same way
     ours_t, ours_hv, base_t, base_hv, base_n = [], [], [], [], []
     for s in seeds:
         t0 = time.perf_counter()
@@ -63,6 +64,9 @@ def run(quick: bool = False) -> dict:
     eps = od.pareto(p, method="epsilon", points=points)
     eps_t = time.perf_counter() - t0
     t0 = time.perf_counter()
+    nbi = od.pareto(p, method="nbi", points=points)
+    nbi_t = time.perf_counter() - t0
+    t0 = time.perf_counter()
     hyb = od.pareto(p, method="hybrid", points=points, generations=generations // 2, seed=0)
     hyb_t = time.perf_counter() - t0
     ours, base = float(np.mean(ours_hv)), float(np.mean(base_hv))
@@ -75,13 +79,17 @@ def run(quick: bool = False) -> dict:
         "ours_hv_per_seed": ours_hv, "baseline_hv_per_seed": base_hv,
         "epsilon": {"hv_fraction": eps.hypervolume(REF) / true, "seconds": eps_t, "points": len(eps),
                     "evaluations": eps.nfev},
+        "nbi": {"hv_fraction": nbi.hypervolume(REF) / true, "seconds": nbi_t, "points": len(nbi),
+                "evaluations": nbi.nfev},
         "hybrid": {"hv_fraction": hyb.hypervolume(REF) / true, "seconds": hyb_t, "points": len(hyb),
                    "evaluations": hyb.nfev, "generations": generations // 2},
         "notes": (f"Binh-Korn, population {points}, {generations} generations, seeds {seeds}; hypervolume to "
                   f"(140, 50) as a fraction of the analytic true front ({true:.2f}); time_ratio = pymoo "
-                  "seconds / optdesign seconds; epsilon = anchors + warm-started SQP sweep with the same "
-                  "number of points; hybrid = NSGA-II for half the generations, then an SQP refinement of "
-                  "every point"),
+                  "seconds / optdesign seconds; epsilon and nbi = global anchors + warm-started SQP solves, "
+                  "the same number of points, gaps refined; hybrid = NSGA-II for half the generations, then "
+                  "SQP refinement where it gains hypervolume; both NSGA-IIs warmed up by a 2-generation run; "
+                  "evaluations count every model call (values, Jacobians, Hessians: ParetoFront.nfev), pymoo's "
+                  "its evaluator's n_eval; the whole suite is benchmarks/pareto_suite"),
     }
 
 

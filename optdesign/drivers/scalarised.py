@@ -59,6 +59,7 @@ from .nsga import reference_lattice
 
 ROUND = 4            # starts per multistart round of an anchor; solves per hybrid gain window
 MIN_OPEN = 1e-4      # a gap whose open parameter range is shorter than this is closed
+EXPAND = 0.1           # widening of the NBI lattice for three or more objectives (see nbi_front)
 SQP_ITERATIONS = 12  # iteration limits of one solve on the front (see FrontSolve)
 IPOPT_ITERATIONS = 30
 # sqpmethod accepts a step after 3 line-search trials (max_iter_ls) and its line search is not
@@ -562,7 +563,10 @@ def nbi_front(ctx, found, points, gap_tol) -> list[Result]:
         sweep = [(found[0], betas[:half]), (found[1], betas[half:][::-1])]
         return _front_2d(ctx, front, found, points, gap_tol, sweep, split, solve, value, closure, "nbi")
 
-    lattice = [b for b in reference_lattice(k, points) if np.max(b) < 1.0 - 1e-12]   # corners: the anchors
+    # the lattice on a simplex widened by EXPAND about the CHIM's centre: with three or more objectives
+    # the front's edges (the two-objective fronts) project outside the CHIM when it is concave
+    # (DTLZ2's quarter circles reach beta = -0.14); corners are the anchors
+    lattice = [(1 + k * EXPAND) * b - EXPAND for b in reference_lattice(k, points) if np.max(b) < 1.0 - 1e-12]
     results = list(found)
     solved: list[tuple[np.ndarray, Result]] = [(np.eye(k)[i], a) for i, a in enumerate(found)]
     order, left = [], list(range(len(lattice)))

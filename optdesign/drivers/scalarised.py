@@ -59,7 +59,7 @@ from .nsga import reference_lattice
 
 ROUND = 4            # starts per multistart round of an anchor; solves per hybrid gain window
 MIN_OPEN = 1e-4      # a gap whose open parameter range is shorter than this is closed
-EXPAND = 0.1           # widening of the NBI lattice for three or more objectives (see nbi_front)
+EXPAND = 0.1         # widening of the NBI lattice for three or more objectives (see nbi_front)
 SQP_ITERATIONS = 12  # iteration limits of one solve on the front (see FrontSolve)
 IPOPT_ITERATIONS = 30
 # sqpmethod accepts a step after 3 line-search trials (max_iter_ls) and its line search is not
@@ -97,11 +97,12 @@ class FrontSolve(LocalSolve):
 
     A warm-started solve on the front converges in a few iterations; one that does not is stuck
     (cycling at a corner of the feasible set, or between two pieces of a disconnected front), so
-    SQP (with a monotone line search, :data:`SQP_OPTIONS`) stops after :data:`SQP_ITERATIONS`
-    and IPOPT -- which settles the vertex stops of
-    sqpmethod ("Non_Regular_Sensitivities" with a bound and the epsilon row active) and finds
-    feasible points SQP misses -- after :data:`IPOPT_ITERATIONS`. A solve that raises (a model
-    that cannot be evaluated there) returns a failed Result instead.
+    SQP (with a monotone line search, :data:`SQP_OPTIONS`) stops after :data:`SQP_ITERATIONS`.
+    IPOPT then tries from the same start, for :data:`IPOPT_ITERATIONS`: after an SQP failure (it
+    settles sqpmethod's vertex stops, "Non_Regular_Sensitivities" with a bound and the epsilon row
+    active, and finds feasible points SQP misses), and after an SQP answer worse than its own
+    feasible start. A solve that raises (a model that cannot be evaluated there) returns a failed
+    Result instead. Every evaluation of every try counts in ``nfev``.
     """
 
     def _one(self, x0, eps, direction, method):
@@ -182,9 +183,10 @@ class Context:
         self.done = run.stored("solve")
         self.norm: Normal | None = None   # the normalisation of the front being built
         self.count = 0    # solve index in the store
+        self.last_nfev = 0    # evaluations of the last solve
 
-    def solve(self, objective, starts, eps_min=None, direction=None, ok=None) -> Result | None:
-        """The first of ``starts`` whose solve meets ``ok`` (default: success), else the best try.
+    def solve(self, objective, starts, eps_min=None, direction=None) -> Result:
+        """The first of ``starts`` whose solve succeeds (within its bounds), else the best try.
 
         ``eps_min`` bounds the other objectives (minimisation form); ``direction`` is the NBI row
         data. The solve is a unit of the store: on resume a recorded one is read back.
@@ -199,7 +201,9 @@ class Context:
             self.nfev += res.nfev + 1
             self.last_nfev = res.nfev + 1
             return res
-        ok = ok or (lambda r: r.success if eps_min is None else _bounded_ok(cp, r, objective, eps_min))
+        def ok(r):
+            return r.success if eps_min is None else _bounded_ok(cp, r, objective, eps_min)
+
         best = None
         self.last_nfev = 0
         for x0 in starts:
@@ -218,7 +222,7 @@ class Context:
 
     def multistart(self, objective, first, eps_min=None, pool: bool = True):
         """The best of rounds of :data:`ROUND` starts (see the module docstring), how many starts
-        ran and the runs that reached the best value. ``pool=False``: the ``first`` starts only."""
+        ran and the feasible runs, best first. ``pool=False``: the ``first`` starts only."""
         cp = self.cp
         others = [i for i in range(self.k) if i != objective]
         epsilon = None if eps_min is None else {
@@ -278,7 +282,7 @@ def anchors(ctx: Context) -> list[Result | None]:
             settled.append(j)
         found.append(res)
         ctx.log.append({"stage": "anchor", "objective": cp.objective_names[i], "success": True, "starts": used,
-                        **{n: res.objectives[n] for n in cp.objective_names}})
+                        "certified": res.success, **{n: res.objectives[n] for n in cp.objective_names}})
     return found
 
 

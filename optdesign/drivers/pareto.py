@@ -24,7 +24,7 @@ import time
 import numpy as np
 
 from ..checks import finite_bounds, float_option, int_option
-from ..compiled import RawSolve, ScaledEvaluation, compile
+from ..compiled import METHODS, RawSolve, ScaledEvaluation, compile
 from ..errors import InputError
 from ..history import History
 from ..results import ParetoFront, nondominated_mask, result_from_raw, unique_rows
@@ -39,7 +39,7 @@ _SCALARISED = ("epsilon", "nbi")
 def pareto(problem, method: str = "nsga2", points: int = 50, seed: int = 0, generations: int | None = None,
            params: dict | None = None, progress: bool | None = None, executor=None, store=None,
            resume: bool = False, workers: int | None = None, scheduler: str | None = None, objective=0,
-           solver: str = "sqp", crossover_rate: float = 0.9, mutation_rate: float | None = None,
+           solver: str = "auto", crossover_rate: float = 0.9, mutation_rate: float | None = None,
            eta_c: float = 15.0, eta_m: float = 20.0, anchor_starts: int | None = None,
            gap_tol: float | None = None, refine_tol: float = 1e-4, duplicate_tol: float = 1e-6) -> ParetoFront:
     """Pareto front of a problem that declares two or more objectives.
@@ -70,8 +70,10 @@ def pareto(problem, method: str = "nsga2", points: int = 50, seed: int = 0, gene
         interrupted run are reused.
     objective : int or str
         The objective minimised by the epsilon solves (the others are bounded).
-    solver : {"sqp", "ipopt"}
-        Local method of the anchors, the epsilon and NBI solves and the refinement.
+    solver : {"auto", "sqp", "ipopt", "slsqp"}
+        Local method of the anchors, the epsilon and NBI solves and the hybrid's refinement (see
+        :func:`optdesign.solve`; ``auto``, the default, certifies every answer and falls back to
+        IPOPT and SLSQP where SQP's is not trusted).
     crossover_rate, mutation_rate, eta_c, eta_m : float
         Variation: SBX probability per pair, per-gene polynomial mutation probability (default
         1/nx) and their distribution indices.
@@ -110,8 +112,8 @@ def pareto(problem, method: str = "nsga2", points: int = 50, seed: int = 0, gene
         raise InputError(f"generations={generations!r} applies to nsga2, nsga3 and hybrid; the {method} method "
                          "takes only points (drop --generations)")
     generations = 100 if generations is None else int_option("generations", generations, 0)
-    if solver not in ("sqp", "ipopt"):
-        raise InputError(f"solver must be 'sqp' or 'ipopt' (epsilon and NBI rows need them), got {solver!r}")
+    if solver not in METHODS:
+        raise InputError(f"solver must be one of {', '.join(METHODS)}, got {solver!r}")
     if not scalar:
         finite_bounds(cp, "NSGA-II" if method != "nsga3" else "NSGA-III", hint=", or use method 'epsilon'")
     cxpb = float_option("crossover_rate", crossover_rate, 0.0, 1.0)

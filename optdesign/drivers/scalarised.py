@@ -51,12 +51,16 @@ import math
 
 import numpy as np
 
+from ..compiled import KKT_TOL
 from ..results import Result, failed_result, hypervolume_min, nondominated_mask, result_from_raw
 from ..sampling import sample_box
 from .local import LocalSolve
 from .multistart import multistart, pick_best
 from .nsga import reference_lattice
 
+#: model calls of the stationarity check of one point: the NLP's values and derivatives (twice, as
+#: at an answer and at its start), and the Lagrangian Hessian
+STATIONARITY_CALLS = 5
 ROUND = 4            # starts per multistart round of an anchor; solves per hybrid gain window
 MIN_OPEN = 1e-4      # a gap whose open parameter range is shorter than this is closed
 EXPAND = 0.1         # widening of the NBI lattice for three or more objectives (see nbi_front)
@@ -95,34 +99,34 @@ def _enough(runs, tol) -> bool:
 class FrontSolve(LocalSolve):
     """One scalarised solve (picklable): ``(x0, epsilon_upper, direction) -> Result``.
 
-    A warm-started solve on the front converges in a few iterations; one that does not is stuck
-    (cycling at a corner of the feasible set, or between two pieces of a disconnected front), so
-    SQP (with a monotone line search, :data:`SQP_OPTIONS`) stops after :data:`SQP_ITERATIONS`.
-    IPOPT then tries from the same start, for :data:`IPOPT_ITERATIONS`: after an SQP failure (it
-    settles sqpmethod's vertex stops, "Non_Regular_Sensitivities" with a bound and the epsilon row
-    active, and finds feasible points SQP misses), and after an SQP answer worse than its own
-    feasible start. A solve that raises (a model that cannot be evaluated there) returns a failed
-    Result instead. Every evaluation of every try counts in ``nfev``.
+    The solve is the shared local policy (:func:`optdesign.drivers.local.solve_starts`; ``auto``
+    by default: SQP, certified, then IPOPT and SLSQP from the same start where SQP's answer is
+    not trusted) with iteration limits: a warm-started solve on the front converges in a few
+    iterations; one that does not is stuck (cycling at a corner of the feasible set, or between
+    two pieces of a disconnected front), so SQP (with a monotone line search,
+    :data:`SQP_OPTIONS`) stops after :data:`SQP_ITERATIONS` and IPOPT after
+    :data:`IPOPT_ITERATIONS`. With ``auto``, an answer worse than its own feasible start (SQP's
+    full Newton steps on an indefinite Hessian landing at a worse local optimum) is solved again
+    by IPOPT from that start and the better kept. A solve that raises (a model that cannot be
+    evaluated there) returns a failed Result instead. Every evaluation of every try counts in
+    ``nfev``.
     """
 
-    def _one(self, x0, eps, direction, method):
-        options = SQP_OPTIONS if method == "sqp" else {"ipopt.max_iter": IPOPT_ITERATIONS}
-        raw = self.cp.solve_nlp(x0, self.pvec, method=method, objective=self.objective, epsilon_upper=eps,
-                                options=options, fallback=None, direction=direction)
-        return result_from_raw(self.cp, raw, self.pvec, method, self.objective, x0=x0)
+    OPTIONS = {"sqp": SQP_OPTIONS, "ipopt": {"ipopt.max_iter": IPOPT_ITERATIONS}}
 
     def value(self, x, eps, direction) -> float:
         """The scalarised problem's objective at ``x`` where ``x`` is feasible for it, else inf."""
-        ev = self.cp.evaluate(x, pvec=self.pvec)
+        cp = self.cp
+        ev = cp.evaluate(x, pvec=self.pvec)
         g = np.array(list(ev["constraints"].values()), float)
-        if g.size and float(self.cp.scaled_violation(g, x)[0]) > 1e-6:
+        if float(cp.violation_ratio(g, cp.x_vector(x))[0]) > 1.0:
             return math.inf
-        fm = self.cp.sign * np.array(list(ev["objectives"].values()), float)
+        fm = cp.sign * np.array(list(ev["objectives"].values()), float)
         if direction is not None:
             a, r, scale = (np.asarray(v, float) for v in direction)
             return float(np.max((fm / scale - a)[r > 0] / r[r > 0]))
         others = [i for i in range(len(fm)) if i != self.objective]
-        if eps is not None and np.any(fm[others] > self.cp.sign[others] * np.asarray(eps) + 1e-9 * np.abs(eps)):
+        if eps is not None and np.any(fm[others] > cp.sign[others] * np.asarray(eps) + 1e-9 * np.abs(eps)):
             return math.inf
         return float(fm[self.objective])
 
@@ -130,25 +134,22 @@ class FrontSolve(LocalSolve):
         x0, eps, direction = item
         eps = None if eps is None else list(eps)
         try:
-            res = self._one(x0, eps, direction, self.method)
-            if self.method != "sqp":
+            res = super().__call__(x0, eps, direction=direction, options=self.OPTIONS)
+            if self.method != "auto" or not res.success:
+                return res      # (auto has tried IPOPT and SLSQP already where SQP's answer was not trusted)
+            start = self.value(x0, eps, direction)
+            res.nfev += 2    # (the two evaluations of value())
+            if not math.isfinite(start) or self.value(_x(res), eps, direction) <= start + 1e-9 * abs(start):
                 return res
-            if res.success:
-                # an answer worse than its own (feasible) start is a step too far of SQP's full
-                # Newton steps on an indefinite Hessian: IPOPT from the same start instead
-                start = self.value(x0, eps, direction)
-                if not math.isfinite(start) or self.value(_x(res), eps, direction) <= start + 1e-9 * abs(start):
-                    return res
-            alt = self._one(x0, eps, direction, "ipopt")
+            alt = super().__call__(x0, eps, method="ipopt", direction=direction, options=self.OPTIONS)
         except Exception as exc:  # noqa: BLE001 - one failed solve must not end the front
             return failed_result(self.cp, x0, " ".join(f"{type(exc).__name__}: {exc}".split())[:300],
                                  self.method, self.pvec)
-        spent = res.nfev + alt.nfev + 2    # (and the two evaluations of value())
-        alt.status = f"{alt.status} (ipopt after sqp: {res.status})"
-        if res.success and alt.success:
-            keep = alt if self.value(_x(alt), eps, direction) < self.value(_x(res), eps, direction) else res
-        else:
-            keep = alt if alt.success or (not res.feasible and alt.max_violation < res.max_violation) else res
+        spent = res.nfev + alt.nfev + 2    # (and two more evaluations of value())
+        keep = res
+        if alt.success and self.value(_x(alt), eps, direction) < self.value(_x(res), eps, direction):
+            keep = alt
+            keep.status = f"ipopt (sqp's answer was worse than its start: {res.status}): {alt.status}"
         keep.nfev, keep.nit = spent, res.nit + alt.nit    # every evaluation of both counts
         return keep
 
@@ -235,7 +236,7 @@ class Context:
         for lo in range(0, len(pool), ROUND):
             m = multistart(cp, starts=pool[lo:lo + ROUND], method=self.solver, objective=objective,
                            params=cp.params_dict(self.pvec), epsilon=epsilon or None, history=False,
-                           progress=False, executor=self.run.executor, seed=self.seed)
+                           progress=False, executor=self.run.executor, seed=self.seed, batch=False)
             runs += m.runs
             self.nfev += sum(r.nfev + 1 for r in m.runs)
             best = _best_feasible(cp, runs, objective)
@@ -617,11 +618,10 @@ def refine(ctx, X, objective, refine_tol) -> tuple[list, int]:
     D = np.linalg.norm(N[:, None, :] - N[None, :, :], axis=2) + np.diag(np.full(len(N), np.inf))
     nearest = D.min(axis=1) if len(N) > 1 else np.ones(len(N))
     crowded = nearest < 0.5 * np.median(nearest)
-    residual = np.array([cp.stationarity(X[i], pvec, objective, [cp.sign[o] * Fm[i, o] for o in others])
-                         for i in range(len(X))])
-    ctx.nfev += len(X)
+    residual = cp.stationarity(X, pvec, objective, (cp.sign[others] * Fm[:, others]).reshape(len(X), -1))
+    ctx.nfev += STATIONARITY_CALLS * len(X)
     # the least critical first, crowded points last (moving one of them adds little hypervolume)
-    todo = [i for i in sorted(range(len(X)), key=lambda i: (bool(crowded[i]), -residual[i])) if residual[i] > 1e-6]
+    todo = [i for i in sorted(range(len(X)), key=lambda i: (bool(crowded[i]), -residual[i])) if residual[i] > KKT_TOL]
     out: list = [None] * len(X)
     current = N.copy()
     hv = hypervolume_min(current, ref)
@@ -647,6 +647,6 @@ def refine(ctx, X, objective, refine_tol) -> tuple[list, int]:
             bar.update(1)
             if len(gains) >= ROUND and np.mean(gains[-ROUND:]) < refine_tol * hv:
                 break
-    ctx.log.append({"stage": "refine-summary", "points": len(X), "critical": int(np.sum(residual <= 1e-6)),
+    ctx.log.append({"stage": "refine-summary", "points": len(X), "critical": int(np.sum(residual <= KKT_TOL)),
                     "crowded": int(crowded.sum()), "candidates": len(todo), "solves": solves})
     return out, solves

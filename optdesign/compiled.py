@@ -859,7 +859,7 @@ class CompiledProblem:
         n, epsilon = len(X0), layout.epsilon
         t0 = time.perf_counter()
         if method == "slsqp":
-            raws = [self._solve_slsqp(Z0[i], pnlp, layout, lbg[i], ubg[i], history) for i in range(n)]
+            raws = [self._solve_slsqp(Z0[i], pnlp, layout, lbg[i], ubg[i], history, options) for i in range(n)]
         else:
             key = (method, objective, epsilon, history, verbose, tuple(sorted((options or {}).items())))
             if batch and n > 1 and not history and not verbose:
@@ -1218,8 +1218,9 @@ class CompiledProblem:
             prev = Z[k]
         return rows
 
-    def _solve_slsqp(self, z0, pnlp, layout, lbg, ubg, history) -> RawSolve:
-        """SciPy's SLSQP on the scaled smooth NLP with exact CasADi derivatives."""
+    def _solve_slsqp(self, z0, pnlp, layout, lbg, ubg, history, options=None) -> RawSolve:
+        """SciPy's SLSQP on the scaled smooth NLP with exact CasADi derivatives (``options``: SciPy's
+        SLSQP options over ``maxiter=200, ftol=1e-10``)."""
         from scipy.optimize import minimize
 
         F = self.scaled_functions(layout.objective, layout.epsilon)
@@ -1261,7 +1262,7 @@ class CompiledProblem:
             try:
                 res = minimize(lambda z: evaluate(z)[0], z0, jac=lambda z: evaluate(z)[1], method="SLSQP",
                                bounds=bounds, constraints=cons, callback=callback if history else None,
-                               options={"maxiter": 200, "ftol": 1e-10})
+                               options={"maxiter": 200, "ftol": 1e-10, **(options or {})})
                 zs, fs, ok, msg, nit = np.asarray(res.x, float), float(res.fun), bool(res.success), str(res.message), \
                     int(res.nit)
             except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:  # NaN/Inf in the model

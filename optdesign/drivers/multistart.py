@@ -126,7 +126,7 @@ def second_opinions(run, cp, pvec, objective, points, runs, optima, tol_x, tol_f
     """``auto``'s check of SQP's optima: IPOPT from the first start that reached each distinct
     optimum; where it finds a better certified point, every start of that optimum is solved by
     IPOPT too and keeps the better answer. Returns the runs, their optima (re-clustered) and the
-    indices of the runs a second opinion replaced.
+    indices of the runs a second opinion replaced; a run's ``nfev`` includes its second opinion's.
 
     One start cannot tell a strict local minimum from the global one; many starts can, but SQP
     with an indefinite Hessian may send all of them to the same vertex (a concave objective over
@@ -145,18 +145,25 @@ def second_opinions(run, cp, pvec, objective, points, runs, optima, tol_x, tol_f
             return edge_old
         return sign * new.f < sign * old.f - tol_f * max(1.0, abs(old.f))
 
+    def spent(a, b):   # a start's evaluations include its second opinion's (-1: not counted, a batch)
+        return -1 if a.nfev < 0 or b.nfev < 0 else a.nfev + b.nfev
+
     runs = list(runs)
     redo, changed = [], set()
     for o, i, alt in zip(optima, reps, checks):
+        total = spent(runs[i], alt)
         if gain(alt, runs[i]):
             runs[i] = _relabel(alt, runs[i])
             changed.add(i)
             redo += [k for k in o.starts if k != i]
+        runs[i].nfev = total
     if redo:
         for k, alt in zip(redo, run.map(unit, [points[k] for k in redo])):
+            total = spent(runs[k], alt)
             if gain(alt, runs[k]) or not runs[k].success and alt.success:
                 runs[k] = _relabel(alt, runs[k])
                 changed.add(k)
+            runs[k].nfev = total
     return runs, cluster_optima(cp, runs, tol_x, tol_f, objective), changed
 
 

@@ -104,7 +104,7 @@ class FrontSolve(LocalSolve):
     not trusted) with iteration limits: a warm-started solve on the front converges in a few
     iterations; one that does not is stuck (cycling at a corner of the feasible set, or between
     two pieces of a disconnected front), so SQP (with a monotone line search,
-    :data:`SQP_OPTIONS`) stops after :data:`SQP_ITERATIONS` and IPOPT after
+    :data:`SQP_OPTIONS`) stops after :data:`SQP_ITERATIONS`, IPOPT and SLSQP after
     :data:`IPOPT_ITERATIONS`. With ``auto``, an answer worse than its own feasible start (SQP's
     full Newton steps on an indefinite Hessian landing at a worse local optimum) is solved again
     by IPOPT from that start and the better kept. A solve that raises (a model that cannot be
@@ -112,16 +112,21 @@ class FrontSolve(LocalSolve):
     ``nfev``.
     """
 
-    OPTIONS = {"sqp": SQP_OPTIONS, "ipopt": {"ipopt.max_iter": IPOPT_ITERATIONS}}
+    OPTIONS = {"sqp": SQP_OPTIONS, "ipopt": {"ipopt.max_iter": IPOPT_ITERATIONS}, "slsqp": {"maxiter": IPOPT_ITERATIONS}}
 
     def value(self, x, eps, direction) -> float:
-        """The scalarised problem's objective at ``x`` where ``x`` is feasible for it, else inf."""
+        """The scalarised problem's objective at ``x`` (a point, evaluated here, or a Result, whose
+        values are read) where that is feasible for it, else inf."""
         cp = self.cp
-        ev = cp.evaluate(x, pvec=self.pvec)
-        g = np.array(list(ev["constraints"].values()), float)
-        if float(cp.violation_ratio(g, cp.x_vector(x))[0]) > 1.0:
+        if isinstance(x, Result):
+            feasible, fm = x.feasible, fm_of(cp, x)
+        else:
+            ev = cp.evaluate(x, pvec=self.pvec)
+            g = np.array(list(ev["constraints"].values()), float)
+            feasible = float(cp.violation_ratio(g, cp.x_vector(x))[0]) <= 1.0
+            fm = cp.sign * np.array(list(ev["objectives"].values()), float)
+        if not feasible:
             return math.inf
-        fm = cp.sign * np.array(list(ev["objectives"].values()), float)
         if direction is not None:
             a, r, scale = (np.asarray(v, float) for v in direction)
             return float(np.max((fm / scale - a)[r > 0] / r[r > 0]))
@@ -138,16 +143,16 @@ class FrontSolve(LocalSolve):
             if self.method != "auto" or not res.success:
                 return res      # (auto has tried IPOPT and SLSQP already where SQP's answer was not trusted)
             start = self.value(x0, eps, direction)
-            res.nfev += 2    # (the two evaluations of value())
-            if not math.isfinite(start) or self.value(_x(res), eps, direction) <= start + 1e-9 * abs(start):
+            res.nfev += 1    # (the evaluation of the start)
+            if not math.isfinite(start) or self.value(res, eps, direction) <= start + 1e-9 * abs(start):
                 return res
             alt = super().__call__(x0, eps, method="ipopt", direction=direction, options=self.OPTIONS)
         except Exception as exc:  # noqa: BLE001 - one failed solve must not end the front
             return failed_result(self.cp, x0, " ".join(f"{type(exc).__name__}: {exc}".split())[:300],
                                  self.method, self.pvec)
-        spent = res.nfev + alt.nfev + 2    # (and two more evaluations of value())
+        spent = res.nfev + alt.nfev
         keep = res
-        if alt.success and self.value(_x(alt), eps, direction) < self.value(_x(res), eps, direction):
+        if alt.success and self.value(alt, eps, direction) < self.value(res, eps, direction):
             keep = alt
             keep.status = f"ipopt (sqp's answer was worse than its start: {res.status}): {alt.status}"
         keep.nfev, keep.nit = spent, res.nit + alt.nit    # every evaluation of both counts
@@ -199,8 +204,8 @@ class Context:
         self.count += 1
         if index in self.done:
             res = Result.from_dict(self.done[index])
-            self.nfev += res.nfev + 1
-            self.last_nfev = res.nfev + 1
+            self.nfev += res.nfev
+            self.last_nfev = res.nfev
             return res
         def ok(r):
             return r.success if eps_min is None else _bounded_ok(cp, r, objective, eps_min)
@@ -209,8 +214,8 @@ class Context:
         self.last_nfev = 0
         for x0 in starts:
             res = self.units[objective]((x0, eps, direction))
-            self.nfev += res.nfev + 1
-            self.last_nfev += res.nfev + 1
+            self.nfev += res.nfev
+            self.last_nfev += res.nfev
             if ok(res):
                 best = res
                 break
@@ -238,7 +243,7 @@ class Context:
                            params=cp.params_dict(self.pvec), epsilon=epsilon or None, history=False,
                            progress=False, executor=self.run.executor, seed=self.seed, batch=False)
             runs += m.runs
-            self.nfev += sum(r.nfev + 1 for r in m.runs)
+            self.nfev += sum(r.nfev for r in m.runs)   # (each counts the evaluation that judged it)
             best = _best_feasible(cp, runs, objective)
             tol = 1e-6 * max(abs(best.f), scale)
             if best.feasible and _enough(runs, tol):

@@ -93,7 +93,8 @@ class RawSolve:
     ``zn`` the NLP variables (``z`` and an epigraph variable, if any); ``method`` the solver;
     ``escape`` a direction of negative curvature (scaled variables) at a saddle point;
     ``scalar`` the direction form's objective ``t`` evaluated on the user's model (None for the
-    other forms), which ranks the answers of such a solve in place of an objective.
+    other forms), which ranks the answers of such a solve in place of an objective;
+    ``bound_note`` says when an epsilon bound, not a constraint, makes the answer infeasible.
     """
 
     x: np.ndarray
@@ -117,6 +118,7 @@ class RawSolve:
     zn: np.ndarray | None = None
     escape: np.ndarray | None = None
     scalar: float | None = None
+    bound_note: str = ""
 
     @property
     def feasible(self) -> bool:
@@ -1105,6 +1107,13 @@ class CompiledProblem:
         X = np.array([r.x for r in raws])
         F, G, Y = self._values(X, pvec)
         ratio = self.violation_ratio(G, X)
+        bounds = np.zeros(n) if layout.epsilon is not True else self._bound_ratio(F, layout, ubg, pnlp, objective)
+        notes = [""] * n
+        for i in np.flatnonzero((bounds > 1.0) & (bounds > ratio)):
+            notes[i] = "an epsilon bound on another objective is exceeded"
+        # an epsilon solve's answer is feasible within its bounds only (a bound met within its allowance
+        # does not count towards the edge of it: the solvers' tolerance is set for the constraints)
+        ratio = np.where(bounds > 1.0, np.maximum(ratio, bounds), ratio)
         bad = ~np.all(np.isfinite(F), axis=1)
         ratio = np.where(bad, np.inf, ratio)
         Zn = np.array([r.zn for r in raws]).reshape(n, layout.nz)
@@ -1113,6 +1122,7 @@ class CompiledProblem:
         cert = self.certify(layout, Zn, Z0, pnlp, lam_g, lam_x, lbg, ubg)
         scalar = None if direction is None else self._direction_t(X, pvec, direction, F)
         for i, raw in enumerate(raws):
+            raw.bound_note = notes[i]
             if scalar is not None:
                 raw.scalar = float(scalar[i]) if np.all(np.isfinite(F[i])) else math.inf
             raw.values = (F[i], G[i], Y[i])
@@ -1124,6 +1134,23 @@ class CompiledProblem:
                 raw.lam_g, raw.lam_x = cert["lam_g"][i], cert["lam_x"][i]
             if raw.curvature == "saddle point":
                 raw.escape = cert["escape"][i][:self.nx]
+
+    def _bound_ratio(self, F, layout, ubg, pnlp, objective) -> np.ndarray:
+        """The largest excess of the other objectives over their epsilon bounds (minimisation form,
+        user units) over its allowance (:func:`allowance`), per answer: <= 1 within the bounds."""
+        others = [i for i in range(len(self.objective_names)) if i != objective]
+        escale = pnlp[self.np_ + 1:self.np_ + 1 + len(others)]
+        tail = ubg[:, layout.ng - layout.eps_rows.size:]
+        worst = np.zeros(len(F))
+        for pos, i in enumerate(others):
+            cols = np.flatnonzero(layout.eps_rows == pos)
+            if not cols.size:
+                continue
+            bound = tail[:, cols[0]] * escale[pos]
+            with np.errstate(invalid="ignore"):
+                r = (self.sign[i] * F[:, i] - bound) / allowance(bound)
+            worst = np.maximum(worst, np.where(np.isfinite(bound), np.nan_to_num(r, nan=np.inf), 0.0))
+        return worst
 
     def _values(self, X, pvec):
         """The user's objectives, constraints and outputs at X (N, nx) in one mapped call."""

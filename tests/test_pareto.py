@@ -416,3 +416,16 @@ def test_nfev_counts_every_model_call():
     assert r.nfev == sum(v for k, v in s.items() if k.startswith("n_call_nlp_")) + JUDGE_CALLS > r.nit
     front = od.pareto(p, method="epsilon", points=8)
     assert front.nfev >= sum(res.nfev for res in front.results) + len(front)
+
+
+def test_epsilon_answer_beyond_its_bound_is_infeasible():
+    """An epsilon solve's answer is feasible only within its bounds: with f2 <= -1 out of reach (f2 >= 0
+    everywhere) no method may call its answer a success, and the message names the bound."""
+    p = bnh()
+    cp = od.compile(p)
+    for method in ("sqp", "ipopt", "auto"):
+        r = od.drivers.local.LocalSolve(cp, cp.param_vector(), method, 0)([1.0, 1.0], [-1.0])
+        assert not r.feasible and not r.success, method
+        assert "epsilon bound" in r.message, r.message
+    ok = od.drivers.local.LocalSolve(cp, cp.param_vector(), "auto", 0)([1.0, 1.0], [20.0])
+    assert ok.success and ok.objectives["f2"] <= 20.0 + 1e-5

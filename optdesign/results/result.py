@@ -198,6 +198,8 @@ def failure_message(cp, raw, f, g, viol_g, viol_x, feasible) -> str:
 
     if not np.all(np.isfinite(f)):
         why = "the objective is not finite at the answer"
+    elif not feasible and getattr(raw, "bound_note", ""):
+        why = f"infeasible: {raw.bound_note}"
     elif not feasible:
         if viol_g.size and (viol_g / cp.gscale).max() >= (viol_x / cp.span).max(initial=0.0):
             k = int(np.argmax(viol_g / cp.gscale))

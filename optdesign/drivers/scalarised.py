@@ -23,9 +23,12 @@ Anchors (:func:`anchors`)
     bounded objective in ``(q, s]``; those intervals are closed, and a gap whose parameter range
     is closed is a gap of a disconnected front, left alone. With three or more objectives the
     bounds form a snake-ordered grid, made finer (each axis's spacing halved) while the budget
-    lasts; a cell is skipped when a solved cell already covers it (its point meets the cell's
-    bounds and the cell's bounds are within the solved ones) or when it lies below a cell found
-    infeasible.
+    lasts, a finer grid's cells solved farthest from the cells solved so far first (so that a
+    budget that ends inside a grid leaves its points spread), each from the nearest solved cell's
+    answer; a solve that fails from its start goes on from the anchors within the cell's bounds
+    (feasible starts). A cell is skipped when a solved cell already covers it (its point meets the
+    cell's bounds and the cell's bounds are within the solved ones) or when it lies below a cell
+    found infeasible (a failed solve with no anchor within its bounds).
 ``nbi`` (:func:`nbi_front`)
     Normal-boundary intersection (Das and Dennis, SIAM J. Optim. 8(3), 1998) in its inequality
     (Pascoletti-Serafini) form: for a point ``a = Phi beta`` of the convex hull of the normalised
@@ -482,32 +485,76 @@ def epsilon_front(ctx, found, points, objective, gap_tol) -> list[Result]:
     results = list(found)
     covered: list[tuple[np.ndarray, np.ndarray]] = []     # (cell bounds, point's values) of solved cells
     infeasible: list[np.ndarray] = []
+    solved: list[tuple[np.ndarray, Result]] = []
     seen: set[tuple] = set()
     prev = found[objective]
     solves = skipped = 0
+
+    def known(S):
+        """Which cells of S need no solve: a solved cell covers them, or they lie below an empty one."""
+        out = np.zeros(len(S), bool)
+        for c, v in covered:
+            out |= np.all(v <= S + 1e-12, axis=1) & np.all(S <= c + 1e-12, axis=1)
+        for c in infeasible:
+            out |= np.all(S <= c + 1e-12, axis=1)
+        return out
+
+    anchor_levels = [norm(fm_of(cp, a))[others] for a in found]
+
+    def attempt(s, starts):
+        nonlocal solves, prev
+        # an anchor within the cell's bounds is a feasible start: where the warm start fails (stuck at
+        # the edge of one piece of a disconnected front), the solve goes on from it
+        inside = [a for a, v in zip(found, anchor_levels) if np.all(v <= s + 1e-9)]
+        res = solve((objective, others, s), starts + [_x(a) for a in inside])
+        solves += 1
+        bar.update(1)
+        if res is None:
+            if not inside:
+                infeasible.append(s)   # (a failed solve without a feasible start is taken for an empty cell)
+        else:
+            covered.append((s, norm(fm_of(cp, res))[others]))
+            solved.append((s, res))
+            results.append(res)
+            prev = res
+
     with ctx.run.bar(budget, f"epsilon {cp.name}") as bar:
-        # grids of 2^l (n - 1) + 1 cells per axis, from the loosest bounds (so that they tighten), each
-        # finer one solving only its new cells, until the budget is spent
+        # the first grid from the loosest bounds (so that they tighten) in snake order, each solve
+        # warm-started from the last answer
+        for s in _snake([np.linspace(1.0, 0.0, n_axis)] * (k - 1)):
+            seen.add(tuple(np.round(s, 12)))
+            if solves >= budget:
+                break
+            if known(s[None, :])[0]:
+                skipped += 1    # the answer is known (a covering cell's), or there is none
+                continue
+            attempt(s, [_x(prev)])
+        # then grids of 2^l (n - 1) + 1 cells per axis, each finer one solving only its new cells while
+        # the budget lasts, the cell farthest from every cell solved so far first (so that a budget
+        # that ends inside a grid leaves its points spread), each from the nearest solved cell's answer
         while solves < budget and n_axis <= 4 * budget:
-            for s in _snake([np.linspace(1.0, 0.0, n_axis)] * (k - 1)):
-                key = tuple(np.round(s, 12))
-                if key in seen or solves >= budget:
-                    continue
-                seen.add(key)
-                if any(np.all(v <= s + 1e-12) and np.all(s <= c + 1e-12) for c, v in covered) or \
-                        any(np.all(s <= c + 1e-12) for c in infeasible):
-                    skipped += 1    # the answer is known (a covering cell's), or there is none
-                    continue
-                res = solve((objective, others, s), [_x(prev)])
-                solves += 1
-                bar.update(1)
-                if res is None:
-                    infeasible.append(s)   # (a failed solve is taken for an empty cell)
-                else:
-                    covered.append((s, norm(fm_of(cp, res))[others]))
-                    results.append(res)
-                    prev = res
             n_axis = 2 * n_axis - 1
+            S = np.array([c for c in _snake([np.linspace(1.0, 0.0, n_axis)] * (k - 1))
+                          if tuple(np.round(c, 12)) not in seen])
+            if not len(S):
+                continue
+            seen.update(tuple(np.round(c, 12)) for c in S)
+            alive = ~known(S)
+            skipped += int((~alive).sum())
+            tried = [c for c, _ in solved] + infeasible
+            far = np.min(np.linalg.norm(S[:, None, :] - np.array(tried)[None, :, :], axis=2), axis=1) \
+                if tried else np.zeros(len(S))
+            while solves < budget and alive.any():
+                j = int(np.argmax(np.where(alive, far, -1.0)))
+                s = S[j]
+                alive[j] = False
+                near = min(solved, key=lambda t: float(np.linalg.norm(t[0] - s)))[1] if solved else prev
+                attempt(s, [_x(near)] + ([_x(prev)] if near is not prev else []))
+                far = np.minimum(far, np.linalg.norm(S - s, axis=1))
+                now = known(S)
+                skipped += int((alive & now).sum())
+                alive &= ~now
+        n_axis = 2 * n_axis - 1
     ctx.log.append({"stage": "grid", "cells": len(seen), "solved": solves, "skipped": skipped,
                     "infeasible": len(infeasible), "finest": (n_axis + 1) // 2})
     return results

@@ -8,7 +8,7 @@ from .problem import Problem, bounded
 from .compiled import CompiledProblem, compile
 from .history import History
 from .results import (Result, MultistartResult, Optimum, GeneticResult, GeneticStudy, ParetoFront, RootResult,
-                      SweepResult, SurrogateResult)
+                      SweepResult, SurrogateResult, CasesResult)
 from .study import Study, StudyInterrupted
 from .drivers.local import solve
 from .drivers.multistart import multistart
@@ -17,8 +17,9 @@ from .drivers.pareto import pareto
 from .drivers.roots import solve_root
 from .drivers.sweep import sweep
 from .drivers.surrogate import SurrogateSpec, surrogate_optimize
+from .drivers.cases import cases
 from . import doe, kriging, rsm, simulators
-from .report import printed_precision, reproduction, row
+from .report import printed_precision, reproduction, row, widen
 
 from .version import __version__  # its own module: the study store reads it without importing the package
 
@@ -26,9 +27,10 @@ __all__ = [
     "InputError", "NonSmoothWarning", "SimulatorError", "Problem", "bounded", "CompiledProblem", "compile", "History",
     "Result", "MultistartResult", "Optimum", "Study", "StudyInterrupted",
     "solve", "multistart", "genetic", "genetic_study", "GeneticResult", "GeneticStudy", "pareto", "ParetoFront",
-    "solve_root", "RootResult", "sweep", "SweepResult", "SurrogateSpec", "SurrogateResult", "surrogate_optimize",
+    "solve_root", "RootResult", "sweep", "SweepResult", "cases", "CasesResult", "SurrogateSpec", "SurrogateResult",
+    "surrogate_optimize",
     "doe", "kriging", "rsm", "simulators", "__version__",
-    "row", "reproduction", "printed_precision",
+    "row", "reproduction", "printed_precision", "widen",
 ]
 
 

@@ -11,8 +11,10 @@ about the model, listed at the top of the report).
 :func:`reproduce_all` runs them and writes ``REPORT.md`` and ``reproduction.csv``.
 
 Every row has a kind (:data:`KINDS`); only ``reproduction`` rows, independent predictions of
-printed numbers, count toward the headline. A row's tolerance follows from the printed digits of
-the thesis value unless it states another basis.
+printed numbers, count toward the headline (``beyond`` rows, which go past the thesis, never do).
+A row's tolerance follows from the printed digits of the thesis value unless it states another
+basis; a reproduction looser than its print states the computed amount and its source in the
+thesis (:func:`widen`).
 """
 from __future__ import annotations
 
@@ -24,6 +26,8 @@ import re
 import time
 from pathlib import Path
 from typing import Callable
+
+import numpy as np
 
 from .errors import InputError
 from .results import write_json
@@ -84,7 +88,9 @@ def reproductions(only: str | None = None) -> dict[str, tuple[str, Reproduction]
     return dict(sorted(found.items(), key=lambda item: (item[1][1].order, item[0])))
 
 
-KINDS = ("reproduction", "consistency", "calibration", "self-check")
+KINDS = ("reproduction", "consistency", "calibration", "self-check", "beyond")
+#: the kinds whose row checks something against a computed reference (their basis says what)
+CHECKS = ("self-check", "beyond")
 STATUSES = ("ok", "differs", "open")
 #: the tolerance basis of a row whose tolerance is the thesis's own print
 PRINTED = "half a unit in the last printed digit"
@@ -92,6 +98,11 @@ COLUMNS = ["source", "quantity", "kind", "thesis", "reference", "ours", "differe
            "tolerance_basis", "status", "basis", "note"]
 
 _NUMBER = re.compile(r"^[+-]?(\d+)(?:\.(\d*))?(?:[eE]([+-]?\d+))?$")
+_FLOAT = r"[0-9]*\.?[0-9]+(?:e[+-]?[0-9]+)?"
+#: how the basis of a tolerance looser than the print states its computed amount (see :func:`widen`)
+COMPUTED_AMOUNT = re.compile(rf"\(±({_FLOAT}) (beyond the print's ±{_FLOAT}|in all)\)")
+#: a place in the thesis: the source a computed basis cites
+THESIS_SOURCE = re.compile(r"\b(?:Tables?|Eqs?\.|Secs?\.|Figs?\.)\s*\(?\d")
 
 
 def printed_precision(text: str) -> float:
@@ -102,6 +113,52 @@ def printed_precision(text: str) -> float:
         raise InputError(f"a thesis value is the number as printed, e.g. '6.84' or '3.305e12'; got {text!r}")
     decimals = len(m.group(2) or "")
     return 0.5 * 10.0 ** (int(m.group(3) or 0) - decimals)
+
+
+def widen(printed: str, how: str, *, by: float | None = None, to: float | None = None) -> dict:
+    """The ``tolerance`` and ``why`` of a :func:`row` looser than its print by a computed amount.
+
+    Parameters
+    ----------
+    printed : str
+        The thesis value as printed.
+    how : str
+        What was computed, citing its source in the thesis (a Table, Eq., Sec. or Fig.), e.g. "the
+        rounding of Table 5.3's Bi° (+-5e-5) times the field-off force".
+    by, to : float
+        Exactly one: ``by`` is added to half a unit of the last printed digit (a rounded input carried
+        through the model, the spread of a fit over the samples the text allows); ``to`` is the whole
+        tolerance (a model error the thesis states for this comparison).
+
+    Returns ``{"tolerance": ..., "why": ...}`` to pass on as ``**widen(...)``; the ``why`` ends with the
+    amount, "(±a beyond the print's ±h)" or "(±t in all)", which :func:`row` checks against the tolerance.
+    """
+    if (by is None) == (to is None):
+        raise InputError("widen: give the computed amount as by= (added to the print) or to= (the whole tolerance)")
+    amount = float(by if to is None else to)
+    if not (math.isfinite(amount) and amount >= 0):
+        raise InputError(f"widen: the computed amount must be finite and >= 0, got {amount!r}")
+    if not THESIS_SOURCE.search(how):
+        raise InputError(f"widen: say where in the thesis the basis comes from (a Table, Eq., Sec. or Fig.): {how!r}")
+    half = printed_precision(printed)
+    if to is None:
+        return {"tolerance": half + amount, "why": f"{how} (±{amount:.3g} beyond the print's ±{half:.3g})"}
+    return {"tolerance": amount, "why": f"{how} (±{amount:.3g} in all)"}
+
+
+def computed_basis_error(basis: str, tolerance: float, half: float) -> str:
+    """Why ``basis`` does not account for a ``tolerance`` looser than the print's ``half``: "" when it
+    states a computed amount (:func:`widen`) that gives this tolerance and cites the thesis."""
+    m = COMPUTED_AMOUNT.search(basis)
+    if not m:
+        return "it states no computed amount: build it with od.widen(printed, how, by=... or to=...)"
+    if not THESIS_SOURCE.search(basis):
+        return "it cites no source in the thesis (a Table, Eq., Sec. or Fig.)"
+    amount = float(m.group(1))
+    expected = half + amount if m.group(2).startswith("beyond") else amount
+    if abs(tolerance - expected) > 5e-3 * amount + 1e-12 * max(abs(tolerance), 1.0):
+        return f"its stated amount gives {expected:.6g}, not the tolerance {tolerance:.6g}"
+    return ""
 
 
 def row(source: str, quantity: str, thesis, ours, tolerance: float | None = None, *, kind: str = "reproduction",
@@ -122,13 +179,15 @@ def row(source: str, quantity: str, thesis, ours, tolerance: float | None = None
     tolerance : float, optional
         A tolerance other than the print's (absolute in the row's units, or relative to the
         compared value with ``relative=True``). A tolerance looser than the print needs ``why``: the
-        stated model error and its source (e.g. the thesis's own RSM-vs-FE error). A row without a
-        printed value needs both.
-    kind : {"reproduction", "consistency", "calibration", "self-check"}
+        stated model error and its source (e.g. the thesis's own RSM-vs-FE error); for a reproduction
+        it is computed, with :func:`widen`. A row without a printed value needs both.
+    kind : {"reproduction", "consistency", "calibration", "self-check", "beyond"}
         ``reproduction``: an independent prediction of a printed number (the only kind that counts
         toward the headline). ``consistency``: holds by construction, an input read back, or a formula
         evaluated at the thesis's own intermediate values. ``calibration``: a fitted target.
-        ``self-check``: no thesis value, e.g. an integrator against a closed form.
+        ``self-check``: no thesis value, e.g. an integrator against a closed form. ``beyond``: past
+        the thesis, a check of something the thesis does not compute (a model with more degrees of
+        freedom, an optimal control, a probability); it never has a thesis value.
     basis : str
         What a consistency or calibration row holds by, or what a self-check checks (required for
         those kinds).
@@ -142,7 +201,10 @@ def row(source: str, quantity: str, thesis, ours, tolerance: float | None = None
         raise InputError(f"row {source} / {quantity}: kind must be one of {', '.join(KINDS)}, got {kind!r}")
     if kind != "reproduction" and not basis.strip():
         raise InputError(f"row {source} / {quantity} is a {kind} row and needs a basis: what it "
-                         f"{'checks' if kind == 'self-check' else 'holds by'}")
+                         f"{'checks' if kind in CHECKS else 'holds by'}")
+    if kind == "beyond" and thesis is not None:
+        raise InputError(f"row {source} / {quantity} goes beyond the thesis and has no thesis value; compare with "
+                         "a computed reference= and state its tolerance and why")
     if thesis is not None:
         if not isinstance(thesis, str):
             raise InputError(f"row {source} / {quantity}: give the thesis value as printed (a string such as "
@@ -153,7 +215,8 @@ def row(source: str, quantity: str, thesis, ours, tolerance: float | None = None
     else:
         if kind == "reproduction":
             raise InputError(f"row {source} / {quantity}: a reproduction predicts a printed number; a row without "
-                             "a thesis value is a consistency, calibration or self-check row with a reference")
+                             "a thesis value is a consistency, calibration, self-check or beyond row with a "
+                             "reference")
         target, half = (None if reference is None else float(reference)), None
         if tolerance is None or not why.strip():
             raise InputError(f"row {source} / {quantity} has no printed value: give its tolerance and why")
@@ -167,6 +230,9 @@ def row(source: str, quantity: str, thesis, ours, tolerance: float | None = None
     if looser and not why.strip():
         raise InputError(f"row {source} / {quantity}: tolerance {tol:.6g} is looser than the print ({half:.6g}); "
                          "state why (the model error and its source)")
+    if looser and kind == "reproduction" and (problem := computed_basis_error(why, tol, half)):
+        raise InputError(f"row {source} / {quantity}: tolerance {tol:.6g} is looser than the print ({half:.6g}) "
+                         f"and its basis does not say how it was computed: {problem}")
     o = None if ours is None else float(ours)
     if target is None or o is None or not math.isfinite(o):
         status, diff, err = "open", None, None
@@ -199,7 +265,7 @@ def headline(rows: list[dict]) -> str:
     n = sum(c.values())
     return (f"{n} reproduction rows (independent predictions of printed thesis numbers): {c['ok']} ok "
             f"({100 * c['ok'] / max(n, 1):.0f} %), {c['differs']} differ, {c['open']} open; "
-            f"{len(rows) - n} further rows are consistency, calibration or self-check rows")
+            f"{len(rows) - n} further rows are consistency, calibration, self-check or beyond-the-thesis rows")
 
 
 def _fmt(v) -> str:
@@ -264,6 +330,26 @@ def _counts_table(rows: list[dict]) -> str:
     return markdown_table(["kind", *STATUSES, "rows"], body)
 
 
+def differs_by_source(rows: list[dict]) -> list[list]:
+    """The reproduction rows that differ, grouped by thesis source (a table's rows together): ``[source, differ,
+    rows, median and largest |difference| / tolerance, median and largest |relative error| in %]``, most
+    differing rows first."""
+    groups: dict[str, list[dict]] = {}
+    for r in rows:
+        if r["kind"] == "reproduction":
+            groups.setdefault(re.sub(r" row \d+$", "", r["source"]), []).append(r)
+    out = []
+    for source, rs in groups.items():
+        bad = [r for r in rs if r["status"] == "differs"]
+        if not bad:
+            continue
+        ratio = [abs(r["difference"]) / r["tolerance"] if r["tolerance"] > 0 else math.inf for r in bad]
+        rel = [100 * r["rel_error"] for r in bad if r["rel_error"] is not None]
+        out.append([source, len(bad), len(rs), float(np.median(ratio)), max(ratio),
+                    float(np.median(rel)) if rel else math.nan, max(rel) if rel else math.nan])
+    return sorted(out, key=lambda g: (-g[1], g[0]))
+
+
 def _write_markdown(path: Path, sections, rows, wall) -> None:
     lines = ["# optdesign reproduction of the thesis", "",
              "Generated by `optdesign reproduce`; do not edit by hand.", "",
@@ -272,8 +358,19 @@ def _write_markdown(path: Path, sections, rows, wall) -> None:
              "Kinds: *reproduction* is an independent prediction of a printed number; *consistency* holds by "
              "construction, reads an input back or evaluates a formula at the thesis's own intermediate values; "
              "*calibration* is a fitted target; *self-check* has no thesis value (e.g. an integrator against a "
-             "closed form). The tolerance is half a unit in the last printed digit unless the row states "
-             "another basis (a model error and its source) in its note.", ""]
+             "closed form); *beyond* goes past the thesis and checks what it does not compute (never counted in "
+             "the headline). The tolerance is half a unit in the last printed digit unless the row states "
+             "another basis in its note; a reproduction's looser tolerance states its computed amount and its "
+             "source in the thesis (a model error the thesis states, or a printed input's rounding carried "
+             "through).", ""]
+    differing = differs_by_source(rows)
+    if differing:
+        lines += ["## Where the reproduction differs", "",
+                  "Reproduction rows that differ, by thesis source: how far outside the tolerance (|difference| / "
+                  "tolerance) and the relative error. Each row's note in its chapter below says why.", "",
+                  markdown_table(["source", "differ", "of rows", "median |diff|/tol", "largest |diff|/tol",
+                                  "median |rel. error| %", "largest |rel. error| %"],
+                                 [[g[0], g[1], g[2], *(f"{v:.3g}" for v in g[3:])] for g in differing]), ""]
     findings = [(heading, f) for _, heading, res, _ in sections for f in res.get("findings", [])]
     if findings:
         lines += ["## Findings", ""] + [f"- {f} ({heading.split(' - ')[0]})" for heading, f in findings] + [""]
@@ -290,7 +387,7 @@ def _write_markdown(path: Path, sections, rows, wall) -> None:
             shown = r["thesis"] or (f"({_fmt(r['reference'])})" if r["reference"] is not None else "")
             diff = "" if r["difference"] is None else f"{r['difference']:.3g}" + (
                 f" ({100 * r['rel_error']:.2g} %)" if r["rel_error"] else "")
-            note = "; ".join(x for x in (r["basis"] and f"{'checks' if r['kind'] == 'self-check' else 'holds by'}: "
+            note = "; ".join(x for x in (r["basis"] and f"{'checks' if r['kind'] in CHECKS else 'holds by'}: "
                                                         f"{r['basis']}", r["note"]) if x)
             cells = [r["source"], r["quantity"], r["kind"], shown, _fmt(r["ours"]), diff, f"±{r['tolerance']:.3g}",
                      r["status"], note]

@@ -2,7 +2,7 @@
 import pytest
 
 import optdesign as od
-from optdesign.report import PRINTED, counts, headline
+from optdesign.report import PRINTED, counts, differs_by_source, headline
 
 
 @pytest.mark.parametrize("text, half", [("6.84", 0.005), ("25220", 0.5), ("-0.6856", 5e-5), ("3.305e12", 5e8),
@@ -30,9 +30,32 @@ def test_the_tolerance_follows_from_the_print():
 def test_a_looser_tolerance_needs_its_reason_in_the_note():
     with pytest.raises(od.InputError, match="looser than the print"):
         od.row("Table 3.3", "mass", "6.84", 6.795, 0.01)
-    r = od.row("Figs. 2.4/2.5", "delta", "250.0", 263.6, 0.13, relative=True, why="the thesis's own 13 % (Table 2.4)")
+    r = od.row("Figs. 2.4/2.5", "delta", "250.0", 263.6, **od.widen("250.0", "the thesis's own 13 % (Table 2.4)",
+                                                                     to=0.13 * 250.0))
     assert r["status"] == "ok" and r["tolerance"] == pytest.approx(32.5)
-    assert r["tolerance_basis"] == "the thesis's own 13 % (Table 2.4)" and r["tolerance_basis"] in r["note"]
+    assert r["tolerance_basis"] == "the thesis's own 13 % (Table 2.4) (±32.5 in all)"
+    assert r["tolerance_basis"] in r["note"]
+    # a consistency row may state a looser tolerance in words; a reproduction states the computed amount
+    c = od.row("Sec. 4.9", "ratio", "0.83", 0.84, 0.02, kind="consistency", basis="b", why="the print of both carried")
+    assert c["status"] == "ok"
+    with pytest.raises(od.InputError, match="states no computed amount"):
+        od.row("Figs. 2.4/2.5", "delta", "250.0", 263.6, 0.13, relative=True, why="the thesis's own 13 % (Table 2.4)")
+
+
+def test_widen_states_its_amount_and_its_source():
+    by = od.widen("1.59", "Table 5.3's Bi rounding carried", by=0.01)
+    assert by["tolerance"] == pytest.approx(0.015) and by["why"].endswith("(±0.01 beyond the print's ±0.005)")
+    assert od.row("Table 6.1", "I", "1.59", 1.604, **by)["status"] == "ok"
+    assert od.row("Table 6.1", "I", "1.59", 1.606, **by, note="n")["status"] == "differs"
+    with pytest.raises(od.InputError, match="where in the thesis"):
+        od.widen("1.59", "a model error", by=0.01)
+    with pytest.raises(od.InputError, match="by= .* or to="):
+        od.widen("1.59", "Table 5.3", by=0.01, to=0.02)
+    with pytest.raises(od.InputError, match="finite and >= 0"):
+        od.widen("1.59", "Table 5.3", to=float("nan"))
+    # a stated amount that does not give the tolerance is caught
+    with pytest.raises(od.InputError, match="gives 0.015, not the tolerance"):
+        od.row("Table 6.1", "I", "1.59", 1.6, 0.05, why=by["why"])
 
 
 def test_kinds_and_their_bases():
@@ -69,3 +92,31 @@ def test_counts_and_headline_count_reproductions_only():
     assert c["reproduction"] == {"ok": 1, "differs": 1, "open": 0}
     assert c["consistency"] == {"ok": 1, "differs": 0, "open": 0} and c["calibration"]["ok"] == 0
     assert headline(rows).startswith("2 reproduction rows") and "1 ok (50 %)" in headline(rows)
+
+
+def test_differs_by_source_groups_the_differing_reproductions():
+    rows = [od.row("Table 5.2", "a", "0.260", 0.265, note="n"), od.row("Table 5.2", "b", "0.700", 0.700),
+            od.row("Eq. (3.17)", "c", "928", 1087.6, note="n"), od.row("Eq. (3.17)", "d", "581", 1081.7, note="n"),
+            od.row("Table 5.1", "e", "389085", 389085.0, kind="consistency", basis="b")]
+    got = differs_by_source(rows)
+    assert [g[:3] for g in got] == [["Eq. (3.17)", 2, 2], ["Table 5.2", 1, 2]]
+    assert got[1][3] == pytest.approx(0.005 / 0.0005) and got[1][5] == pytest.approx(100 * 0.005 / 0.26)
+    assert got[0][4] == pytest.approx((1081.7 - 581) / 0.5)
+    rows += [od.row("Table 3.1 row 1", "f", "129.7", 129.2, note="n"), od.row("Table 3.1 row 2", "g", "180.5", 180.5)]
+    assert ["Table 3.1", 1, 2] in [g[:3] for g in differs_by_source(rows)]
+
+
+def test_beyond_rows_have_no_thesis_value_and_never_count():
+    with pytest.raises(od.InputError, match="no thesis value"):
+        od.row("landing-3dof", "q", "1.0", 1.0, kind="beyond", basis="b")
+    with pytest.raises(od.InputError, match="checks"):
+        od.row("landing-3dof", "q", None, 1.0, 0.1, reference=1.0, kind="beyond", why="w")
+    b = od.row("landing-3dof", "optimal control never worse than the rule", None, 0.0, 1e-6, reference=0.0,
+               kind="beyond", basis="the rule is a feasible point of the OCP", why="IPOPT tolerance")
+    assert b["status"] == "ok" and b["kind"] == "beyond" and b["thesis"] == ""
+    miss = od.row("landing-3dof", "energy balance", None, 0.1, 1e-6, reference=0.0, kind="beyond",
+                  basis="work of the rigid body", why="integrator error", note="the balance is off")
+    rows = [od.row("a", "x", "1.0", 1.0), b, miss]
+    c = counts(rows)
+    assert c["beyond"] == {"ok": 1, "differs": 1, "open": 0} and sum(c["reproduction"].values()) == 1
+    assert headline(rows).startswith("1 reproduction rows") and "2 further rows" in headline(rows)

@@ -9,6 +9,7 @@
 ``roots``          :class:`RootResult`
 ``sweep``          :class:`SweepResult`
 ``surrogate``      :class:`SurrogateResult`
+``cases``          :class:`CasesResult`
 =================  ======================================================================
 """
 from .base import HasBest, ResultContract, jsonable, value_line, write_json, write_rows
@@ -20,11 +21,12 @@ from .pareto import (ParetoFront, epsilon_additive_min, hypervolume_min, igd_plu
 from .roots import RootResult
 from .sweep import SweepResult
 from .surrogate import SurrogateResult
+from .cases import CasesResult
 
 __all__ = [
     "ResultContract", "HasBest", "jsonable", "value_line", "write_json", "write_rows",
     "Result", "result_from_raw", "failed_result", "MultistartResult", "Optimum", "GeneticResult", "GeneticStudy",
     "plot_generations", "ParetoFront", "hypervolume_min", "igd_plus_min", "epsilon_additive_min", "nondominated_mask",
     "unique_rows", "RootResult",
-    "SweepResult", "SurrogateResult",
+    "SweepResult", "SurrogateResult", "CasesResult",
 ]

@@ -429,3 +429,19 @@ def test_epsilon_answer_beyond_its_bound_is_infeasible():
         assert "epsilon bound" in r.message, r.message
     ok = od.drivers.local.LocalSolve(cp, cp.param_vector(), "auto", 0)([1.0, 1.0], [20.0])
     assert ok.success and ok.objectives["f2"] <= 20.0 + 1e-5
+
+
+def test_nsga3_same_seed_same_front():
+    """deap's NSGA-III niching draws from NumPy's global generator: the seed fixes it too, and the
+    caller's NumPy and Python generators are left as they were."""
+    p = bnh()
+    np.random.seed(123)
+    random.seed(5)
+    before = (np.random.random(), random.random())
+    np.random.seed(123)
+    random.seed(5)
+    a = od.pareto(p, method="nsga3", points=12, generations=15, seed=3, progress=False)
+    assert (np.random.random(), random.random()) == before
+    np.random.seed(999)      # another global state must not change the answer
+    b = od.pareto(p, method="nsga3", points=12, generations=15, seed=3, progress=False)
+    assert np.array_equal(a.F, b.F)

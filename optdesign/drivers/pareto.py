@@ -54,8 +54,9 @@ def pareto(problem, method: str = "nsga2", points: int = 50, seed: int = 0, gene
         including the anchors (``epsilon``, ``nbi``; for three or more objectives the size of the
         bound grid or of the simplex lattice, which may be a little smaller).
     seed : int
-        Seeds the initial Latin hypercube (numpy), deap's operators (Python's ``random``, saved
-        before the run and restored after it) and the anchors' extra starts.
+        Seeds the initial Latin hypercube (numpy), deap's operators (Python's ``random``, and
+        NumPy's global generator for NSGA-III's niching; both saved before the run and restored
+        after it) and the anchors' extra starts.
     generations : int, optional
         Generations after the initial population (default 100; ``epsilon`` and ``nbi`` refuse it).
     params : dict, optional
@@ -148,15 +149,19 @@ def pareto(problem, method: str = "nsga2", points: int = 50, seed: int = 0, gene
             history = History(ctx.log, kind="solve")
         else:
             block = ScaledEvaluation(cp, pvec)
-            saved = random.getstate()
+            # deap's operators draw from Python's random and its NSGA-III niching from NumPy's global
+            # generator: both seeded here and restored after the run
+            saved, saved_np = random.getstate(), np.random.get_state()
             try:
                 random.seed(seed)
+                np.random.seed(seed)
                 variant = "nsga3" if method == "nsga3" else "nsga2"
                 with run.bar(generations, f"{variant.upper()} {cp.name}") as bar:
                     ga = run_nsga(cp, lambda Z: run.map_blocks(block, Z), points, generations, seed, cxpb, indpb,
                                   eta_c, eta_m, bar, run, variant)
             finally:
                 random.setstate(saved)
+                np.random.set_state(saved_np)
             ctx.nfev += ga["evaluations"]
             Zf = ga["Z"][ga["feasible"]]
             if method == "hybrid" and not len(Zf):

@@ -91,7 +91,10 @@ class RawSolve:
     ``nit`` and ``nfev`` are -1 for a start solved inside a batch (the mapped solver does not
     report them per start); ``output`` is what the solver printed (CasADi warnings), captured;
     ``zn`` the NLP variables (``z`` and an epigraph variable, if any); ``method`` the solver;
-    ``escape`` a direction of negative curvature (scaled variables) at a saddle point.
+    ``escape`` a direction of negative curvature (scaled variables) at a saddle point;
+    ``scalar`` the direction form's objective ``t`` evaluated on the user's model (None for the
+    other forms), which ranks the answers of such a solve in place of an objective;
+    ``bound_note`` says when an epsilon bound, not a constraint, makes the answer infeasible.
     """
 
     x: np.ndarray
@@ -114,6 +117,8 @@ class RawSolve:
     method: str = ""
     zn: np.ndarray | None = None
     escape: np.ndarray | None = None
+    scalar: float | None = None
+    bound_note: str = ""
 
     @property
     def feasible(self) -> bool:
@@ -175,6 +180,19 @@ def _quiet_options(method: str, verbose: bool) -> dict:
     raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
 
 
+def model_calls(stats: dict) -> int:
+    """Model evaluations of one nlpsol call from its statistics: every call of the objective and
+    constraint values, their gradient and Jacobian, and the Lagrangian Hessian counts one
+    (sqpmethod's ``n_call_nlp_fg``, ``n_call_nlp_jac_fg``, ``n_call_nlp_hess_l``; IPOPT's ``n_call_nlp_f``,
+    ``n_call_nlp_g``, ``n_call_nlp_grad_f``, ``n_call_nlp_jac_g``, ``n_call_nlp_hess_l``)."""
+    return int(sum(v for k, v in stats.items() if k.startswith("n_call_nlp_") and isinstance(v, (int, float))))
+
+
+#: model calls of judging one answer (:meth:`CompiledProblem.solve_block`): the user's values, the
+#: NLP's values and derivatives at the answer and at its start, and the Lagrangian Hessian
+JUDGE_CALLS = 6
+
+
 def _finite_or(value: float, default: float) -> float:
     return value if math.isfinite(value) else default
 
@@ -188,10 +206,13 @@ class NlpLayout:
     (``row_source`` gives each row's constraint), then the epigraph rows, then the epsilon rows
     (``eps_rows`` gives, for each, the position of its objective among the others). ``lbg`` and
     ``ubg`` are the scaled row limits; epsilon rows carry ``+inf`` until a solve sets them.
+    ``epsilon="direction"``: the direction form (see :meth:`CompiledProblem.nlp`), whose variable
+    ``t`` follows ``z`` and whose rows of every objective's terms follow the user's (``eps_rows``
+    gives each row's objective).
     """
 
     objective: int
-    epsilon: bool
+    epsilon: bool | str
     nz: int
     epigraph: bool
     n_rows: int
@@ -679,12 +700,15 @@ class CompiledProblem:
             raise InputError(f"objective index {objective} out of range 0..{len(self.objective_names) - 1}")
         return int(objective)
 
-    def nlp(self, objective: int = 0, epsilon: bool = False) -> dict:
+    def nlp(self, objective: int = 0, epsilon: bool | str = False) -> dict:
         """The scaled smooth NLP dict for nlpsol (see :class:`NlpLayout` for its layout).
 
         ``p`` of the NLP is ``[parameters; objective_scale]``; with ``epsilon`` the other
         objectives' terms (in minimisation sense, divided by their own scale) are appended to
-        ``g`` and their scales to ``p``.
+        ``g`` and their scales to ``p``. With ``epsilon="direction"`` it is the direction
+        (Pascoletti-Serafini) form of every objective: variables ``[z; t]``, minimise ``t``, rows
+        ``term_i / s_i - r_i t`` for every term of objective ``i`` (bounded above by ``a_i`` per
+        solve), ``p = [parameters; objective_scale; s; r]``.
         """
         sym = self.sym
         z = sym.sym("z", self.nx)
@@ -694,6 +718,11 @@ class CompiledProblem:
         rows, *terms = self.smooth(x, ps)
         gs = rows / ca.DM(self.row_scale) if rows.numel() else rows
         parts = [gs]
+        if epsilon == "direction":
+            k = len(self.objective_names)
+            t, es, rs = sym.sym("t"), sym.sym("escale", k), sym.sym("r", k)
+            parts += [terms[i] / es[i] - rs[i] * t for i in range(k)]
+            return {"x": ca.vertcat(z, t), "p": ca.vertcat(ps, fs, es, rs), "f": t, "g": ca.vertcat(*parts)}
         own = terms[objective]
         if own.numel() > 1:  # epigraph: minimise t with every term <= t
             t = sym.sym("t")
@@ -709,11 +738,22 @@ class CompiledProblem:
             pp.append(es)
         return {"x": xs, "p": ca.vertcat(*pp), "f": obj, "g": ca.vertcat(*parts)}
 
-    def layout(self, objective: int = 0, epsilon: bool = False) -> NlpLayout:
+    def layout(self, objective: int = 0, epsilon: bool | str = False) -> NlpLayout:
         """The :class:`NlpLayout` of :meth:`nlp` (cached)."""
+        epsilon = epsilon if epsilon == "direction" else bool(epsilon)
+
         def build():
             n_rows = len(self.rows)
             n_terms = [len(t) for t in self.objective_terms]
+            if epsilon == "direction":
+                eps_rows = [i for i, n in enumerate(n_terms) for _ in range(n)]
+                lbg = np.concatenate([self.row_lbg / self.row_scale if n_rows else np.zeros(0),
+                                      np.full(len(eps_rows), -np.inf)])
+                ubg = np.concatenate([self.row_ubg / self.row_scale if n_rows else np.zeros(0),
+                                      np.full(len(eps_rows), np.inf)])
+                return NlpLayout(objective=objective, epsilon=epsilon, nz=self.nx + 1, epigraph=False,
+                                 n_rows=n_rows, row_source=tuple(i for *_, i in self.rows), lbg=lbg, ubg=ubg,
+                                 eps_rows=np.array(eps_rows, int))
             epi = n_terms[objective] > 1
             lbg = [self.row_lbg / self.row_scale if n_rows else np.zeros(0)]
             ubg = [self.row_ubg / self.row_scale if n_rows else np.zeros(0)]
@@ -731,7 +771,7 @@ class CompiledProblem:
                              n_rows=n_rows, row_source=tuple(i for *_, i in self.rows), lbg=np.concatenate(lbg),
                              ubg=np.concatenate(ubg), eps_rows=np.array(eps_rows, int))
 
-        return self.function(("layout", objective, bool(epsilon)), build)
+        return self.function(("layout", objective, epsilon), build)
 
     def solver(self, method: str = "sqp", objective: int = 0, epsilon: bool = False, history: bool = False,
                verbose: bool = False, options: dict | None = None):
@@ -760,7 +800,7 @@ class CompiledProblem:
             solver = ca.nlpsol(f"nlp_{method}", plugin, nlp, opts)
         return solver, rec
 
-    def scaled_functions(self, objective: int = 0, epsilon: bool = False):
+    def scaled_functions(self, objective: int = 0, epsilon: bool | str = False):
         """Functions ``(z, p) -> f, grad f, g, jac g`` of the scaled NLP (for SciPy drivers)."""
         def build():
             nlp = self.nlp(objective, epsilon)
@@ -768,34 +808,35 @@ class CompiledProblem:
             return ca.Function("scaled", [z, p], [f, ca.gradient(f, z), g, ca.jacobian(g, z)],
                                ["z", "p"], ["f", "grad_f", "g", "jac_g"])
 
-        return self.function(("scaled", objective, bool(epsilon)), build)
+        return self.function(("scaled", objective, epsilon if epsilon == "direction" else bool(epsilon)), build)
 
     def z_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         return self.to_scaled(self.lower), self.to_scaled(self.upper)
 
     def nlp_bounds(self, layout: NlpLayout) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds of the NLP variables (the epigraph variable is free)."""
+        """Bounds of the NLP variables (an epigraph or direction variable is free)."""
         zl, zu = self.z_bounds()
-        if layout.epigraph:
-            return np.append(zl, -np.inf), np.append(zu, np.inf)
-        return zl, zu
+        extra = layout.nz - self.nx
+        return np.append(zl, np.full(extra, -np.inf)), np.append(zu, np.full(extra, np.inf))
 
     # -- one solve, or a block of starts ---------------------------------------------------------
     def solve_nlp(self, x0, pvec, method: str = "sqp", objective: int = 0, history: bool = False,
-                  epsilon_upper=None, verbose: bool = False, options: dict | None = None) -> RawSolve:
+                  epsilon_upper=None, verbose: bool = False, options: dict | None = None,
+                  direction=None) -> RawSolve:
         """Solve the scaled NLP from ``x0`` (user units) with one solver and certify the answer.
 
         ``epsilon_upper`` (values in user units of the other objectives, in their declared
         sense) turns on the epsilon-constraint rows: minimised objectives are bounded above,
-        maximised ones below. No fallback: :mod:`optdesign.drivers.local` chooses methods.
+        maximised ones below; ``direction`` solves the direction form (see :meth:`solve_block`).
+        No fallback: :mod:`optdesign.drivers.local` chooses methods.
         """
         eps = None if epsilon_upper is None else [epsilon_upper]
         return self.solve_block([x0], pvec, method, objective, history=history, epsilon_upper=eps,
-                                verbose=verbose, options=options, batch=False)[0]
+                                verbose=verbose, options=options, batch=False, direction=direction)[0]
 
     def solve_block(self, X0, pvec, method: str = "sqp", objective: int = 0, history: bool = False,
                     epsilon_upper=None, verbose: bool = False, options: dict | None = None,
-                    batch: bool = True, pnlp=None) -> list[RawSolve]:
+                    batch: bool = True, pnlp=None, direction=None) -> list[RawSolve]:
         """Solve the scaled NLP from each start of ``X0`` (N, nx, user units); certify every answer.
 
         With ``batch`` (and no history, no verbose output), SQP and IPOPT solve the whole block in
@@ -807,28 +848,71 @@ class CompiledProblem:
 
         ``epsilon_upper`` is one row of bounds per start (user units, declared sense) or None;
         ``pnlp`` overrides the NLP parameter vector (``[pvec; objective scale; ...]``).
+        ``direction = (a, r, s)`` (one value per objective each, shared by every start) solves the
+        direction form of :meth:`nlp` instead: minimise ``t`` with every objective
+        ``sign_i f_i / s_i <= a_i + r_i t`` (``f_scaled`` is then ``t``, and ``scalar`` its value
+        on the user's model); the start's ``t`` is the least that makes it feasible in those rows.
         """
         if method not in SOLVERS:
             raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
         objective = self.check_objective(objective)
+        pvec = np.asarray(pvec, float)
+        X0, layout, pnlp, lbg, ubg, Z0 = self._nlp_data(X0, pvec, objective, epsilon_upper, direction, pnlp)
+        n, epsilon = len(X0), layout.epsilon
+        t0 = time.perf_counter()
+        if method == "slsqp":
+            raws = [self._solve_slsqp(Z0[i], pnlp, layout, lbg[i], ubg[i], history, options) for i in range(n)]
+        else:
+            key = (method, objective, epsilon, history, verbose, tuple(sorted((options or {}).items())))
+            if batch and n > 1 and not history and not verbose:
+                raws = self._solve_mapped(key, Z0, pnlp, lbg, ubg, layout)
+            else:
+                raws = [self._solve_one(key, Z0[i], pnlp, lbg[i], ubg[i], layout) for i in range(n)]
+        wall = time.perf_counter() - t0
+        self._judge(raws, layout, Z0, pnlp, lbg, ubg, pvec, objective, direction)
+        for raw in raws:
+            raw.method = method
+            if raw.nfev >= 0:   # (and the direction form's start t: one evaluation of the user's model)
+                raw.nfev += JUDGE_CALLS + int(direction is not None)
+            if history and raw.history:
+                raw.history = self._history_rows(raw.history, pvec, objective)
+        if batch and n > 1:
+            for raw in raws:
+                raw.wall_time = wall / n
+        return raws
+
+    def _nlp_data(self, X0, pvec, objective, epsilon_upper=None, direction=None, pnlp=None) -> tuple:
+        """Starts, layout, NLP parameters, row limits (one row per start) and NLP starts of a
+        block of solves (see :meth:`solve_block`)."""
         if isinstance(X0, np.ndarray) and X0.ndim == 2 and X0.shape[1] == self.nx and np.all(np.isfinite(X0)):
             X0 = np.asarray(X0, float)  # already checked points (a multistart's block)
         else:
             X0 = np.array([self.x_vector(x) for x in X0]).reshape(-1, self.nx)
         n = len(X0)
-        pvec = np.asarray(pvec, float)
         epsilon = epsilon_upper is not None
+        if direction is not None:
+            if epsilon:
+                raise InputError("give epsilon_upper or direction, not both")
+            k = len(self.objective_names)
+            a, r, s = (np.asarray(v, float).ravel() for v in direction)
+            if not a.size == r.size == s.size == k:
+                raise InputError(f"direction needs (a, r, s) with {k} value(s) each, one per objective")
+            epsilon = "direction"
         layout = self.layout(objective, epsilon)
         fscale = self.objective_scale(pvec, objective)
         lbg = np.broadcast_to(layout.lbg, (n, layout.ng)).copy()
         ubg = np.broadcast_to(layout.ubg, (n, layout.ng)).copy()
         if pnlp is None:
             pnlp = np.concatenate([pvec, [fscale]])
-            if epsilon:
+            if epsilon == "direction":
+                pnlp = np.concatenate([pnlp, s, r])
+            elif epsilon:
                 others = [i for i in range(len(self.objective_names)) if i != objective]
                 escale = np.array([self.objective_scale(pvec, i) for i in others])
                 pnlp = np.concatenate([pnlp, escale])
-        if epsilon:
+        if epsilon == "direction":
+            ubg[:, layout.ng - layout.eps_rows.size:] = a[layout.eps_rows]
+        elif epsilon:
             E = np.asarray(epsilon_upper, float).reshape(n, -1)
             k = len(self.objective_names) - 1
             if E.shape[1] != k:
@@ -837,32 +921,29 @@ class CompiledProblem:
             escale = pnlp[self.np_ + 1:]
             bound = self.sign[others] * E / escale
             ubg[:, layout.ng - layout.eps_rows.size:] = bound[:, layout.eps_rows]
-        Z0 = self.nlp_start(X0, pnlp, layout)
-        t0 = time.perf_counter()
-        if method == "slsqp":
-            raws = [self._solve_slsqp(Z0[i], pnlp, layout, lbg[i], ubg[i], history) for i in range(n)]
-        else:
-            key = (method, objective, epsilon, history, verbose, tuple(sorted((options or {}).items())))
-            if batch and n > 1 and not history and not verbose:
-                raws = self._solve_mapped(key, Z0, pnlp, lbg, ubg, layout)
-            else:
-                raws = [self._solve_one(key, Z0[i], pnlp, lbg[i], ubg[i], layout) for i in range(n)]
-        wall = time.perf_counter() - t0
-        self._judge(raws, layout, Z0, pnlp, lbg, ubg, pvec, objective)
-        for raw in raws:
-            raw.method = method
-            if history and raw.history:
-                raw.history = self._history_rows(raw.history, pvec, objective)
-        if batch and n > 1:
-            for raw in raws:
-                raw.wall_time = wall / n
-        return raws
+        Z0 = self.nlp_start(X0, pnlp, layout, direction)
+        return X0, layout, pnlp, lbg, ubg, Z0
 
-    def nlp_start(self, X0, pnlp, layout: NlpLayout) -> np.ndarray:
+    def stationarity(self, X, pvec, objective: int = 0, epsilon_upper=None) -> np.ndarray:
+        """First-order residual (:mod:`optdesign.certificate`, relative) of the scaled NLP at each
+        point of ``X`` (N, nx, user units), with the epsilon rows of ``epsilon_upper`` (one row of
+        bounds per point, declared sense) when given: at most ``KKT_TOL`` where no local step
+        improves the objective without leaving the constraints (a Pareto-critical point at its
+        own levels); multipliers are fitted to the active set."""
+        objective = self.check_objective(objective)
+        pvec = np.asarray(pvec, float)
+        X0, layout, pnlp, lbg, ubg, Z0 = self._nlp_data(X, pvec, objective, epsilon_upper)
+        zeros = np.zeros
+        return self.certify(layout, Z0, Z0, pnlp, zeros((len(Z0), layout.ng)), zeros((len(Z0), layout.nz)),
+                            lbg, ubg)["kkt"]
+
+    def nlp_start(self, X0, pnlp, layout: NlpLayout, direction=None) -> np.ndarray:
         """Starts of the NLP (N, nz): scaled, clipped to the bounds; an epigraph variable starts at
-        the largest of its terms."""
+        the largest of its terms, a direction variable at the least ``t`` that satisfies its rows."""
         zl, zu = self.z_bounds()
         Z = np.clip(self.to_scaled(X0), zl, zu)
+        if direction is not None:
+            return np.column_stack([Z, self._direction_t(self.to_user(Z), pnlp[:self.np_], direction)])
         if not layout.epigraph:
             return Z
         X = self.to_user(Z)
@@ -870,6 +951,19 @@ class CompiledProblem:
         with np.errstate(invalid="ignore"):
             t0 = np.max(terms, axis=1) / pnlp[self.np_]
         return np.column_stack([Z, np.where(np.isfinite(t0), t0, 0.0)])
+
+    def _direction_t(self, X, pvec, direction, F=None) -> np.ndarray:
+        """The direction form's ``t`` at the points X (user units): the least ``t`` with every
+        ``sign_i f_i / s_i <= a_i + r_i t`` (over the objectives with ``r_i > 0``); 0 where not finite."""
+        a, r, s = (np.asarray(v, float).ravel() for v in direction)
+        if F is None:
+            F = self._values(np.asarray(X, float), pvec)[0]
+        up = r > 0
+        if not up.any():
+            return np.zeros(len(X))
+        with np.errstate(invalid="ignore", over="ignore"):
+            t = np.max((self.sign * np.asarray(F, float) / s - a)[:, up] / r[up], axis=1)
+        return np.where(np.isfinite(t), t, 0.0)
 
     def smooth_terms(self, X, pvec, objective: int) -> np.ndarray:
         """The smooth terms (N, terms) of an objective at the points X (user units)."""
@@ -925,7 +1019,7 @@ class CompiledProblem:
                 sol = {k: np.asarray(v, float).ravel() for k, v in sol.items()}
                 stats = solver.stats()
         wall = time.perf_counter() - t0
-        nfev = int(stats.get("n_call_nlp_fg", stats.get("n_call_nlp_f", 0)))
+        nfev = model_calls(stats)
         raw = self._raw(sol["x"], sol["f"][0] if np.size(sol["f"]) else math.nan, sol["lam_g"], sol["lam_x"], layout,
                         solver_success=bool(stats.get("success", False)),
                         status=str(stats.get("return_status", "unknown")), nit=int(stats.get("iter_count", 0)),
@@ -1007,19 +1101,30 @@ class CompiledProblem:
         return self._args_cache[1]
 
     # -- certification -------------------------------------------------------------------------
-    def _judge(self, raws, layout, Z0, pnlp, lbg, ubg, pvec, objective) -> None:
+    def _judge(self, raws, layout, Z0, pnlp, lbg, ubg, pvec, objective, direction=None) -> None:
         """Evaluate the user's model at every answer (feasibility) and certify it (in place)."""
         n = len(raws)
         X = np.array([r.x for r in raws])
         F, G, Y = self._values(X, pvec)
         ratio = self.violation_ratio(G, X)
+        bounds = np.zeros(n) if layout.epsilon is not True else self._bound_ratio(F, layout, ubg, pnlp, objective)
+        notes = [""] * n
+        for i in np.flatnonzero((bounds > 1.0) & (bounds > ratio)):
+            notes[i] = "an epsilon bound on another objective is exceeded"
+        # an epsilon solve's answer is feasible within its bounds only (a bound met within its allowance
+        # does not count towards the edge of it: the solvers' tolerance is set for the constraints)
+        ratio = np.where(bounds > 1.0, np.maximum(ratio, bounds), ratio)
         bad = ~np.all(np.isfinite(F), axis=1)
         ratio = np.where(bad, np.inf, ratio)
         Zn = np.array([r.zn for r in raws]).reshape(n, layout.nz)
         lam_g = np.array([r.lam_g for r in raws]).reshape(n, layout.ng)
         lam_x = np.array([r.lam_x for r in raws]).reshape(n, layout.nz)
         cert = self.certify(layout, Zn, Z0, pnlp, lam_g, lam_x, lbg, ubg)
+        scalar = None if direction is None else self._direction_t(X, pvec, direction, F)
         for i, raw in enumerate(raws):
+            raw.bound_note = notes[i]
+            if scalar is not None:
+                raw.scalar = float(scalar[i]) if np.all(np.isfinite(F[i])) else math.inf
             raw.values = (F[i], G[i], Y[i])
             raw.ratio = float(ratio[i])
             raw.kkt = float(cert["kkt"][i])
@@ -1029,6 +1134,23 @@ class CompiledProblem:
                 raw.lam_g, raw.lam_x = cert["lam_g"][i], cert["lam_x"][i]
             if raw.curvature == "saddle point":
                 raw.escape = cert["escape"][i][:self.nx]
+
+    def _bound_ratio(self, F, layout, ubg, pnlp, objective) -> np.ndarray:
+        """The largest excess of the other objectives over their epsilon bounds (minimisation form,
+        user units) over its allowance (:func:`allowance`), per answer: <= 1 within the bounds."""
+        others = [i for i in range(len(self.objective_names)) if i != objective]
+        escale = pnlp[self.np_ + 1:self.np_ + 1 + len(others)]
+        tail = ubg[:, layout.ng - layout.eps_rows.size:]
+        worst = np.zeros(len(F))
+        for pos, i in enumerate(others):
+            cols = np.flatnonzero(layout.eps_rows == pos)
+            if not cols.size:
+                continue
+            bound = tail[:, cols[0]] * escale[pos]
+            with np.errstate(invalid="ignore"):
+                r = (self.sign[i] * F[:, i] - bound) / allowance(bound)
+            worst = np.maximum(worst, np.where(np.isfinite(bound), np.nan_to_num(r, nan=np.inf), 0.0))
+        return worst
 
     def _values(self, X, pvec):
         """The user's objectives, constraints and outputs at X (N, nx) in one mapped call."""
@@ -1123,8 +1245,9 @@ class CompiledProblem:
             prev = Z[k]
         return rows
 
-    def _solve_slsqp(self, z0, pnlp, layout, lbg, ubg, history) -> RawSolve:
-        """SciPy's SLSQP on the scaled smooth NLP with exact CasADi derivatives."""
+    def _solve_slsqp(self, z0, pnlp, layout, lbg, ubg, history, options=None) -> RawSolve:
+        """SciPy's SLSQP on the scaled smooth NLP with exact CasADi derivatives (``options``: SciPy's
+        SLSQP options over ``maxiter=200, ftol=1e-10``)."""
         from scipy.optimize import minimize
 
         F = self.scaled_functions(layout.objective, layout.epsilon)
@@ -1166,7 +1289,7 @@ class CompiledProblem:
             try:
                 res = minimize(lambda z: evaluate(z)[0], z0, jac=lambda z: evaluate(z)[1], method="SLSQP",
                                bounds=bounds, constraints=cons, callback=callback if history else None,
-                               options={"maxiter": 200, "ftol": 1e-10})
+                               options={"maxiter": 200, "ftol": 1e-10, **(options or {})})
                 zs, fs, ok, msg, nit = np.asarray(res.x, float), float(res.fun), bool(res.success), str(res.message), \
                     int(res.nit)
             except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:  # NaN/Inf in the model

@@ -66,16 +66,25 @@ def rank_key(raw, objective: int, sign: float) -> tuple:
     """Sort key of answers: certified and feasible well inside the allowance (see :data:`EDGE`), then
     certified and feasible on its edge, then feasible, then the least violated; the lower
     objective (minimisation form) within each."""
-    value = math.inf
-    if raw.values is not None and len(raw.values[0]):
-        value = sign * float(raw.values[0][objective])
-        value = value if math.isfinite(value) else math.inf
+    value = score(raw, objective, sign)
     if raw.feasible and raw.certified:
         # an answer that holds only thanks to its tolerance ranks after one that holds outright
         return (0 if raw.ratio <= EDGE else 1, value)
     if raw.feasible:
         return (2, value)
     return (3, raw.ratio if math.isfinite(raw.ratio) else math.inf)
+
+
+def score(raw, objective: int, sign: float) -> float:
+    """What a solve minimised, on the user's model: ``sign * objective``, or the direction form's
+    ``t`` (:attr:`~optdesign.compiled.RawSolve.scalar`); inf where unknown or not finite."""
+    if raw.scalar is not None:
+        value = raw.scalar
+    elif raw.values is not None and len(raw.values[0]):
+        value = sign * float(raw.values[0][objective])
+    else:
+        return math.inf
+    return value if math.isfinite(value) else math.inf
 
 
 def _best(cp, candidates, objective: int):
@@ -132,7 +141,7 @@ def _finish(cp, best, tried, objective, alone):
     if not (pulled.feasible and pulled.certified and pulled.ratio <= EDGE and np.max(np.abs(pulled.z - best.z)) <= 1e-2):
         return best
     s = float(cp.sign[objective])
-    fb, fp = s * float(best.values[0][objective]), s * float(pulled.values[0][objective])
+    fb, fp = score(best, objective, s), score(pulled, objective, s)
     if best.ratio > EDGE or not best.certified or fp <= fb + 1e-6 * max(1.0, abs(fb)):
         pulled.method = f"{best.method} + sqp finish"
         return pulled
@@ -140,22 +149,34 @@ def _finish(cp, best, tried, objective, alone):
 
 
 def solve_starts(cp, X0, pvec, method: str, objective: int = 0, history: bool = False, epsilon_upper=None,
-                 batch: bool = True, second_opinion: bool = False) -> list:
+                 batch: bool = True, second_opinion: bool = False, direction=None, options=None) -> list:
     """Raw solves (:class:`~optdesign.compiled.RawSolve`) from every start of ``X0`` with ``method``
-    (``auto``: see the module docstring). ``epsilon_upper``: one row of bounds per start, or None.
+    (``auto``: see the module docstring). ``epsilon_upper``: one row of bounds per start, or None;
+    ``direction``: the direction form's ``(a, r, s)`` shared by every start (see
+    :meth:`~optdesign.compiled.CompiledProblem.solve_block`), or None.
 
     ``second_opinion`` (``auto``, :func:`solve`): IPOPT also from a start whose SQP answer is
-    trusted; its answer replaces SQP's when it is certified and better.
+    trusted; its answer replaces SQP's when it is certified and better. ``options``: CasADi
+    options per solver (``{"sqp": {...}, "ipopt": {...}}``), e.g. iteration limits of the solves
+    along a Pareto front.
     """
+    options = options or {}
+
+    def block(m, X, eps, batch, **kw):
+        kw.setdefault("options", options.get(m))
+        return cp.solve_block(X, pvec, m, objective, history=history, epsilon_upper=eps, batch=batch,
+                              direction=direction, **kw)
+
     if method != "auto":
-        return cp.solve_block(X0, pvec, method, objective, history=history, epsilon_upper=epsilon_upper,
-                              batch=batch)
-    raws = cp.solve_block(X0, pvec, "sqp", objective, history=history, epsilon_upper=epsilon_upper, batch=batch)
+        return block(method, X0, epsilon_upper, batch)
+    raws = block("sqp", X0, epsilon_upper, batch)
     for i, raw in enumerate(raws):
         eps = None if epsilon_upper is None else [epsilon_upper[i]]
 
         def alone(m, x0=X0[i], **kw):
-            return cp.solve_block([x0], pvec, m, objective, history=history, epsilon_upper=eps, batch=False, **kw)[0]
+            if "options" in kw and options.get(m):   # the finish's options on top of the caller's
+                kw["options"] = {**options[m], **kw["options"]}
+            return block(m, [x0], eps, False, **kw)[0]
 
         tried = [raw]
 
@@ -197,10 +218,11 @@ class LocalSolve:
     def __init__(self, cp, pvec, method: str, objective: int, history: bool = False):
         self.cp, self.pvec, self.method, self.objective, self.history = cp, pvec, method, objective, history
 
-    def __call__(self, x0, epsilon_upper=None, method: str | None = None) -> Result:
+    def __call__(self, x0, epsilon_upper=None, method: str | None = None, direction=None, options=None) -> Result:
         method = method or self.method
         eps = None if epsilon_upper is None else [epsilon_upper]
-        raw = solve_starts(self.cp, [x0], self.pvec, method, self.objective, self.history, eps, batch=False)[0]
+        raw = solve_starts(self.cp, [x0], self.pvec, method, self.objective, self.history, eps, batch=False,
+                           direction=direction, options=options)[0]
         return result_from_raw(self.cp, raw, self.pvec, method, self.objective, x0=x0)
 
 
@@ -208,14 +230,17 @@ class SecondOpinion(LocalSolve):
     """IPOPT from a start, finished by SQP (see :func:`_finish`), as a picklable executor unit:
     ``x0 -> Result`` (``auto``'s check of an optimum SQP reached, in a multistart)."""
 
-    def __init__(self, cp, pvec, objective: int, history: bool = False):
+    def __init__(self, cp, pvec, objective: int, history: bool = False, epsilon_upper=None):
         super().__init__(cp, pvec, "auto", objective, history)
+        self.epsilon_upper = epsilon_upper
 
     def __call__(self, x0) -> Result:
         cp = self.cp
+        eps = None if self.epsilon_upper is None else [self.epsilon_upper]
 
         def alone(m, x0=x0, **kw):
-            return cp.solve_block([x0], self.pvec, m, self.objective, history=self.history, batch=False, **kw)[0]
+            return cp.solve_block([x0], self.pvec, m, self.objective, history=self.history, epsilon_upper=eps,
+                                  batch=False, **kw)[0]
 
         first = alone("ipopt")
         raw = _finish(cp, first, [first], self.objective, alone) if first.feasible else first
@@ -243,14 +268,16 @@ class StartBlocks:
     The first call for any start of a block solves the whole block (one mapped solver call)
     and keeps its answers until every start of the block was asked for, so the executor may ask
     for the starts one by one, in any order, in any process: start ``i``'s answer is that of
-    block ``i // BLOCK`` solved alone. ``epsilon`` holds one row of epsilon bounds per start.
+    block ``i // BLOCK`` solved alone. ``epsilon`` holds one row of epsilon bounds per start;
+    ``batch=False`` solves a block's starts one by one, each with its solver statistics.
     """
 
-    def __init__(self, cp, pvec, method: str, objective: int, points, epsilon=None, block: int = BLOCK):
+    def __init__(self, cp, pvec, method: str, objective: int, points, epsilon=None, block: int = BLOCK,
+                 batch: bool = True):
         self.cp, self.pvec, self.method, self.objective = cp, np.asarray(pvec, float), method, objective
         self.points = np.asarray(points, float)
         self.epsilon = None if epsilon is None else np.asarray(epsilon, float)
-        self.block = int(block)
+        self.block, self.batch = int(block), bool(batch)
         self._cache: dict[int, list] = {}
 
     def __getstate__(self):
@@ -278,7 +305,7 @@ class StartBlocks:
         cp, X0 = self.cp, self.points[lo:hi]
         eps = None if self.epsilon is None else self.epsilon[lo:hi]
         try:
-            raws = solve_starts(cp, X0, self.pvec, self.method, self.objective, epsilon_upper=eps)
+            raws = solve_starts(cp, X0, self.pvec, self.method, self.objective, epsilon_upper=eps, batch=self.batch)
         except Exception:  # noqa: BLE001 - one bad start must not end the block: solve them one by one
             return [self._alone(i) for i in range(lo, hi)]
         return results_from_raws(cp, raws, self.pvec, self.method, self.objective, X0)

@@ -11,6 +11,7 @@ are kept.
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -41,6 +42,30 @@ def start_points(cp: CompiledProblem, starts, sampler: str = "lhs", seed=0) -> n
     if pts.size == 0:
         raise InputError("the list of start points is empty")
     return pts
+
+
+def epsilon_bounds(cp: CompiledProblem, objective: int, epsilon: dict | None) -> list | None:
+    """The bounds of ``epsilon`` (name -> value) as one value per other objective, in their order
+    (an objective left out is unbounded); None for no bounds."""
+    if not epsilon:
+        return None
+    others = [n for i, n in enumerate(cp.objective_names) if i != objective]
+    unknown = sorted(set(epsilon) - set(others))
+    if unknown:
+        raise InputError(f"epsilon bounds {', '.join(map(repr, unknown))}: give bounds on the other objectives "
+                         f"({', '.join(others) or 'none'}), not on the one minimised")
+    out = []
+    for i, name in enumerate(cp.objective_names):
+        if i == objective:
+            continue
+        value = epsilon.get(name, math.inf if cp.sign[i] > 0 else -math.inf)
+        try:
+            out.append(float(value))
+        except (TypeError, ValueError):
+            raise InputError(f"epsilon bound of {name!r} must be a number, got {value!r}") from None
+        if math.isnan(out[-1]):
+            raise InputError(f"epsilon bound of {name!r} is NaN")
+    return out
 
 
 def cluster_optima(cp: CompiledProblem, runs: list[Result], tol_x: float = 1e-3, tol_f: float = 1e-4,
@@ -97,18 +122,18 @@ def pick_best(cp: CompiledProblem, runs: list[Result], objective: int = 0) -> Re
     return min(runs, key=violation)
 
 
-def second_opinions(run, cp, pvec, objective, points, runs, optima, tol_x, tol_f):
+def second_opinions(run, cp, pvec, objective, points, runs, optima, tol_x, tol_f, epsilon_upper=None):
     """``auto``'s check of SQP's optima: IPOPT from the first start that reached each distinct
     optimum; where it finds a better certified point, every start of that optimum is solved by
     IPOPT too and keeps the better answer. Returns the runs, their optima (re-clustered) and the
-    indices of the runs a second opinion replaced.
+    indices of the runs a second opinion replaced; a run's ``nfev`` includes its second opinion's.
 
     One start cannot tell a strict local minimum from the global one; many starts can, but SQP
     with an indefinite Hessian may send all of them to the same vertex (a concave objective over
     a polytope), so each basin SQP found gets one other opinion.
     """
     sign = float(cp.sign[objective])
-    unit = SecondOpinion(cp, pvec, objective)
+    unit = SecondOpinion(cp, pvec, objective, epsilon_upper=epsilon_upper)
     reps = [o.starts[0] for o in optima]
     checks = run.map(unit, [points[i] for i in reps])
 
@@ -120,18 +145,25 @@ def second_opinions(run, cp, pvec, objective, points, runs, optima, tol_x, tol_f
             return edge_old
         return sign * new.f < sign * old.f - tol_f * max(1.0, abs(old.f))
 
+    def spent(a, b):   # a start's evaluations include its second opinion's (-1: not counted, a batch)
+        return -1 if a.nfev < 0 or b.nfev < 0 else a.nfev + b.nfev
+
     runs = list(runs)
     redo, changed = [], set()
     for o, i, alt in zip(optima, reps, checks):
+        total = spent(runs[i], alt)
         if gain(alt, runs[i]):
             runs[i] = _relabel(alt, runs[i])
             changed.add(i)
             redo += [k for k in o.starts if k != i]
+        runs[i].nfev = total
     if redo:
         for k, alt in zip(redo, run.map(unit, [points[k] for k in redo])):
+            total = spent(runs[k], alt)
             if gain(alt, runs[k]) or not runs[k].success and alt.success:
                 runs[k] = _relabel(alt, runs[k])
                 changed.add(k)
+            runs[k].nfev = total
     return runs, cluster_optima(cp, runs, tol_x, tol_f, objective), changed
 
 
@@ -175,7 +207,8 @@ def _start_from_record(index, record):
 def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=None, resume: bool = False,
                method: str = "auto", params: dict | None = None, objective=0, tol_x: float = 1e-3,
                tol_f: float = 1e-4, history: bool = True, progress: bool | None = None,
-               workers: int | None = None, scheduler: str | None = None) -> MultistartResult:
+               workers: int | None = None, scheduler: str | None = None,
+               epsilon: dict | None = None, batch: bool = True) -> MultistartResult:
     """Local solves from many start points; cluster the answers into distinct optima.
 
     Parameters
@@ -206,6 +239,14 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
         and their objectives by at most ``tol_f`` relative.
     history : bool
         Re-run the best start with the iteration recorder to attach its history.
+    epsilon : dict, optional
+        Bounds on the other objectives (name -> value in its declared sense: an upper bound of a
+        minimised objective, a lower bound of a maximised one), which makes every start an
+        epsilon-constraint solve.
+    batch : bool
+        Solve each block of starts in one mapped solver call (default, faster). ``False`` solves
+        them one by one, each with its solver statistics (iterations, model evaluations in
+        ``nfev``), as a caller that counts evaluations needs.
 
     Returns
     -------
@@ -227,15 +268,20 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
     idx = cp.check_objective(objective)
     pvec = cp.param_vector(params)
     points = start_points(cp, starts, sampler, seed)
+    eps = epsilon_bounds(cp, idx, epsilon)
     n = len(points)
     sampler_name = sampler if isinstance(sampler, str) else "list"
     t0 = time.perf_counter()
     options = {"starts": n, "sampler": sampler_name, "points": digest(points), "method": method,
-               "params": cp.params_dict(pvec), "objective": cp.objective_names[idx]}
+               "params": cp.params_dict(pvec), "objective": cp.objective_names[idx], "batch": bool(batch)}
+    if eps is not None:
+        options["epsilon"] = dict(zip([n for i, n in enumerate(cp.objective_names) if i != idx], eps))
     with Run(cp, "multistart", seed=seed, options=options, store=store, resume=resume, executor=executor,
              workers=workers, scheduler=scheduler, kind="start", total=n, progress=progress,
              require_seed=True) as run:
-        values = run.map_units("start", StartBlocks(cp, pvec, method, idx, points), list(range(n)),
+        values = run.map_units("start", StartBlocks(cp, pvec, method, idx, points,
+                                                 epsilon=None if eps is None else np.tile(eps, (n, 1)), batch=batch),
+                               list(range(n)),
                                save=lambda i, value: _start_record(cp, points[i], value), load=_start_from_record,
                                desc=f"multistart {cp.name}")
         runs = [v.result if isinstance(v, UnitFailure) else v for v in values]
@@ -243,14 +289,13 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
         optima = cluster_optima(cp, runs, tol_x, tol_f, idx)
         opinions = set()
         if method == "auto" and optima:
-            runs, optima, opinions = second_opinions(run, cp, pvec, idx, points, runs, optima, tol_x, tol_f)
+            runs, optima, opinions = second_opinions(run, cp, pvec, idx, points, runs, optima, tol_x, tol_f, eps)
         best = pick_best(cp, runs, idx)
         best_index = next(i for i, r in enumerate(runs) if r is best)
         if history and best.status != "error":
             # the best start again, alone, the same way, with its iteration history (kept when it is the same answer)
-            unit = SecondOpinion(cp, pvec, idx, history=True) if best_index in opinions else \
-                LocalSolve(cp, pvec, method, idx, history=True)
-            again = unit(points[best_index])
+            again = SecondOpinion(cp, pvec, idx, history=True, epsilon_upper=eps)(points[best_index]) \
+                if best_index in opinions else LocalSolve(cp, pvec, method, idx, history=True)(points[best_index], eps)
             if best_index in opinions:
                 again.status = best.status
                 again.message = best.message if again.success else again.message

@@ -449,9 +449,24 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning on the terminal as one line of ours (Python's default shows a file path and a source line)."""
+    print(f"optdesign: warning: {message}", file=sys.stderr if file is None else file)
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    shown = warnings.showwarning
+    if not args.debug:  # --debug keeps Python's warnings with their file and line
+        warnings.showwarning = _warning_line
+    try:
+        return _run(args)
+    finally:
+        warnings.showwarning = shown
+
+
+def _run(args) -> int:
     if args.debug:  # the solvers' captured output, the non-smooth expressions, ... on stderr
         handler = logging.StreamHandler(sys.stderr)
         handler.setFormatter(logging.Formatter("optdesign: debug: %(message)s"))

@@ -205,3 +205,22 @@ def test_a_closed_pipe_is_not_an_error():
     done = subprocess.run(f"'{sys.executable}' -m optdesign.cli list | head -1", shell=True,
                           capture_output=True, text=True, timeout=120)
     assert done.stdout.count("\n") == 1 and done.stderr == "", done.stderr
+
+
+def test_warnings_are_one_line_of_ours(tmp_path, capsys):
+    """A warning reaches the terminal as one ``optdesign: warning:`` line, without a file path or source line."""
+    import warnings
+
+    from optdesign.cli import main
+
+    src = tmp_path / "kinked.py"
+    src.write_text("import casadi as ca\nimport optdesign as od\n\n\ndef build():\n"
+                   "    p = od.Problem('kinked')\n    x = p.variable('x', -1, 1)\n"
+                   "    p.minimize(ca.if_else(x > 0, x**2, -x) + 1)\n    return p\n")
+    shown = warnings.showwarning
+    assert main(["solve", str(src), "--out", str(tmp_path / "out")]) == 0
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert any(line.startswith("optdesign: warning: problem 'kinked'") and "if_else" in line for line in lines), err
+    assert all(line.startswith("optdesign: ") for line in lines), err   # no path, no source line
+    assert warnings.showwarning is shown

@@ -237,6 +237,10 @@ class KrigingModel:
         ``1 - sum(loo_residual²) / sum((y - mean y)²)`` and the RMS leave-one-out residual.
     """
 
+    #: an interpolating model: the surrogate drivers fit it to every run, where a regression
+    #: polynomial is fitted to the runs near its trust region (``od.rsm.fit_model``)
+    interpolates = True
+
     def __init__(self, X, y, *, kernel: str, trend: str, theta, x_offset, x_scale, y_offset: float,
                  y_scale: float, nugget: float, process_variance: float | None = None, names=None,
                  response: str = "y", fit_info: dict | None = None):
@@ -389,7 +393,34 @@ class KrigingModel:
         w = ca.mtimes(Ginv_t, ca.mtimes(ca.DM(self._Ft.T), v) - f)
         return self.process_variance * (1.0 - ca.dot(v, v) + ca.dot(w, w))
 
+    def with_runs(self, X, y) -> "KrigingModel":
+        """This model conditioned on more runs, with its hyperparameters held (theta, normalisation,
+        nugget, sigma²): the kriging-believer and constant-liar step of batch EGO.
+
+        Parameters
+        ----------
+        X : array (m, k)
+            Further runs in the user's units (none may repeat a run of the model).
+        y : array (m,)
+            Their (believed) responses.
+        """
+        Xa = np.atleast_2d(np.asarray(X, float)).reshape(-1, self.k)
+        return KrigingModel(np.vstack([self.X, Xa]), np.concatenate([self.y, np.asarray(y, float).ravel()]),
+                            kernel=self.kernel, trend=self.trend, theta=self.theta, x_offset=self.x_offset,
+                            x_scale=self.x_scale, y_offset=self.y_offset, y_scale=self.y_scale, nugget=self.nugget,
+                            process_variance=self.process_variance, names=self.names, response=self.response,
+                            fit_info=dict(self.fit_info, conditioned_runs=len(Xa)))
+
     # -- statistics and records ----------------------------------------------------------------
+    def fit_summary(self) -> dict:
+        """The fit in a few JSON-ready numbers (what a surrogate driver records per round)."""
+        st = self.statistics()
+        return jsonable({"model": "kriging", "kernel": self.kernel, "trend": self.trend, "n": self.n,
+                         "q2": self.q2, "r2_pred": self.q2, "rmse_loo": self.rmse_loo,
+                         "length_scales": self.length_scales, "process_variance": self.process_variance,
+                         "max_standardized_residual": st["max_standardized_residual"],
+                         "condition_number": self.condition_number})
+
     def statistics(self) -> dict:
         i = int(np.argmax(np.abs(self.standardized_residuals)))
         return {"n": self.n, "k": self.k, "q2": self.q2, "rmse_loo": self.rmse_loo, "press": self.press,
@@ -600,6 +631,18 @@ def _check_runs(X, y, names, trend):
                          "one, or drop the repeats")
 
 
+def average_replicates(X, y) -> tuple[np.ndarray, np.ndarray, int]:
+    """Runs at the same point averaged into one, in order of first occurrence; returns (X, y, runs merged)."""
+    _, first, inverse = np.unique(X, axis=0, return_index=True, return_inverse=True)
+    inverse = np.asarray(inverse).ravel()
+    if len(first) == len(X):
+        return X, y, 0
+    order = np.argsort(first)
+    Xu = X[first[order]]
+    yu = np.array([y[inverse == g].mean() for g in order])
+    return Xu, yu, len(X) - len(first)
+
+
 def _egobox():
     try:
         import egobox
@@ -609,7 +652,7 @@ def _egobox():
 
 
 def fit(design_or_X, y, names=None, response: str = "y", kernel: str = "matern52", trend: str = "constant",
-        seed: int = 0, starts: int = 10, drop_nonfinite: bool = False) -> KrigingModel:
+        seed: int = 0, starts: int = 10, drop_nonfinite: bool = False, replicates: str = "error") -> KrigingModel:
     """Fit a kriging model by maximum likelihood (egobox) and rebuild it as exact expressions.
 
     Parameters
@@ -632,6 +675,10 @@ def fit(design_or_X, y, names=None, response: str = "y", kernel: str = "matern52
         Hyperparameter optimisation starts.
     drop_nonfinite : bool
         Drop runs with NaN/inf values (with a warning) instead of raising.
+    replicates : {"error", "average"}
+        A point that occurs more than once (e.g. the centre runs of a Box-Behnken design) is
+        refused (``"error"``: an interpolating model takes each point once), or its runs are
+        averaged into one (``"average"``; ``fit_info["averaged_replicates"]`` counts the runs merged).
 
     Returns
     -------
@@ -644,6 +691,11 @@ def fit(design_or_X, y, names=None, response: str = "y", kernel: str = "matern52
         response, an unknown kernel or trend, or egobox not installed.
     """
     Xa, ya, names, dropped = _prepare(design_or_X, y, names, drop_nonfinite)
+    if replicates not in ("error", "average"):
+        raise InputError(f"replicates must be 'error' or 'average', got {replicates!r}")
+    merged = 0
+    if replicates == "average":
+        Xa, ya, merged = average_replicates(Xa, ya)
     if kernel not in KERNELS:
         raise InputError(f"unknown kernel {kernel!r}; choose one of {', '.join(KERNELS)}")
     if trend not in TRENDS:
@@ -662,7 +714,7 @@ def fit(design_or_X, y, names=None, response: str = "y", kernel: str = "matern52
     expert, params = _egobox_state(gp, eg)
     info = {"library": "egobox", "version": getattr(eg, "__version__", "?"), "seed": int(seed),
             "starts": int(starts), "likelihood": expert.get("likelihood"),
-            "theta_bounds": params.get("theta_bounds"), "dropped_rows": dropped}
+            "theta_bounds": params.get("theta_bounds"), "dropped_rows": dropped, "averaged_replicates": merged}
     model = KrigingModel(Xa, ya, kernel=kernel, trend=trend, theta=params["theta"], x_offset=params["x_offset"],
                          x_scale=params["x_scale"], y_offset=params["y_offset"], y_scale=params["y_scale"],
                          nugget=params["nugget"], names=names, response=response, fit_info=info)
@@ -708,4 +760,87 @@ def _egobox_state(gp, eg) -> tuple[dict, dict]:
     return expert, params
 
 
-__all__ = ["fit", "KrigingModel", "KERNELS", "TRENDS", "correlation", "trend_basis", "trend_size"]
+# -- infill criteria of efficient global optimisation --------------------------------------------
+# CasADi expressions of the kriging mean m and variance v, exact in value and derivatives. With
+# s = sqrt(max(v, floor)), the expected improvement over the best value b (minimisation) is
+#     EI = s h(u),  h(u) = phi(u) + u Phi(u),  u = (b - m) / s       (Jones, Schonlau & Welch 1998)
+# and the probability that a response stays below a limit c is Phi((c - m) / s) (Schonlau 1997).
+# Their logarithms are written so that neither underflows far from the optimum, where EI is below
+# 1e-300 and a plain EI gives SQP a zero gradient (Ament et al. 2023, "Unexpected improvements to
+# expected improvement"): above u = -3 directly through erf; below it through the Mills ratio
+# R(t) = (1 - Phi(t)) / phi(t), t = -u, from Laplace's continued fraction (60 levels: exact to
+# rounding for t >= 3), so log Phi(u) = log phi(u) + log R(t) and h(u) = phi(u) (1 - t R(t)).
+# Both branches are evaluated on clipped arguments, so the branch not taken stays finite.
+_SWITCH = -3.0
+_CF_LEVELS = 60
+_LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
+_SQ2 = math.sqrt(2.0)
+
+
+def _mills_ratio(t):
+    r = t
+    for level in range(_CF_LEVELS, 0, -1):
+        r = t + level / r
+    return 1.0 / r
+
+
+def log_normal_cdf(v):
+    """log Phi(v) of a CasADi expression, accurate for every v (no underflow to -inf)."""
+    upper = v > _SWITCH
+    vd, vt = ca.if_else(upper, v, _SWITCH), -ca.if_else(upper, _SWITCH, v)  # exact slopes at the switch
+    tail = -0.5 * vt ** 2 - _LOG_SQRT_2PI + ca.log(_mills_ratio(vt))
+    return ca.if_else(upper, ca.log(0.5 * (1.0 + ca.erf(vd / _SQ2))), tail)
+
+
+def _log_h(u):
+    """log(phi(u) + u Phi(u)), the expected improvement of a standard normal over u."""
+    upper = u > _SWITCH
+    ud, t = ca.if_else(upper, u, _SWITCH), -ca.if_else(upper, _SWITCH, u)
+    direct = ca.log(ca.exp(-0.5 * ud ** 2 - _LOG_SQRT_2PI) + ud * 0.5 * (1.0 + ca.erf(ud / _SQ2)))
+    tail = -0.5 * t ** 2 - _LOG_SQRT_2PI + ca.log(1.0 - t * _mills_ratio(t))
+    return ca.if_else(upper, direct, tail)
+
+
+def _std(variance, floor: float):
+    return ca.sqrt(ca.fmax(variance, floor))
+
+
+def log_expected_improvement(mean, variance, best: float, floor: float):
+    """log EI of a minimised response below ``best``, from its kriging ``mean`` and ``variance`` expressions.
+
+    Parameters
+    ----------
+    mean, variance : CasADi expressions
+        :meth:`KrigingModel.mean_expression` and :meth:`KrigingModel.variance_expression` (or
+        the negated mean of a maximised response).
+    best : float
+        The best (lowest) value observed so far.
+    floor : float
+        Variance below which the standard deviation is held at ``sqrt(floor)`` (the variance is
+        rounding noise of order 1e-12 sigma² at the runs): e.g. ``1e-10 * process_variance``.
+    """
+    s = _std(variance, floor)
+    return ca.log(s) + _log_h((best - mean) / s)
+
+
+def log_probability_of_feasibility(mean, variance, lower: float, upper: float, floor: float):
+    """log P(lower <= Y <= upper) for a kriging response Y (either limit may be infinite).
+
+    A two-sided range is ``log(Phi(b) - Phi(a))`` computed as ``log Phi(b) + log(1 - Phi(a)/Phi(b))``.
+    """
+    s = _std(variance, floor)
+    if math.isfinite(upper) and math.isfinite(lower):
+        if not lower < upper:
+            raise InputError(f"a probability of feasibility needs lower < upper, got [{lower}, {upper}]; "
+                             "write an equality as a narrow range")
+        hi, lo = log_normal_cdf((upper - mean) / s), log_normal_cdf((lower - mean) / s)
+        return hi + ca.log(ca.fmax(1.0 - ca.exp(lo - hi), 1e-300))
+    if math.isfinite(upper):
+        return log_normal_cdf((upper - mean) / s)
+    if math.isfinite(lower):
+        return log_normal_cdf((mean - lower) / s)
+    return 0 * mean
+
+
+__all__ = ["fit", "KrigingModel", "KERNELS", "TRENDS", "correlation", "trend_basis", "trend_size",
+           "average_replicates", "log_normal_cdf", "log_expected_improvement", "log_probability_of_feasibility"]

@@ -6,6 +6,11 @@ from replicated runs, predictions, and the fitted polynomial as an exact CasADi 
 :class:`~optdesign.problem.Problem` can optimise. :func:`surrogate` runs the whole flow
 design -> evaluate -> fit -> surrogate Problem in one call.
 
+:func:`fit_model` is the one door through which the surrogate flows (:func:`surrogate`,
+:func:`optdesign.surrogate_optimize`) fit a response: a polynomial here, or a kriging model
+(``model="kriging"``, :func:`optdesign.kriging.fit`); :func:`surrogate_problem` turns fitted
+surfaces of either kind into a Problem, so that every driver runs on them alike.
+
 Term names: ``"1"`` (intercept), ``"a"``, ``"a^2"``, ``"a*b"``, ``"a^3"``, ``"a^2*b"``, ``"a*b*c"``
 for variables named ``a, b, c``. Coefficients are in the units of the ``X`` that was fitted: fit
 natural units to get an equation in natural units (like the thesis's Eqs. 3.14-3.17), or coded
@@ -162,6 +167,10 @@ class ResponseSurface:
         Steps of the term selection (action, term, p), empty without selection.
     """
 
+    #: a regression: the surrogate driver fits it to the runs near its trust region (a kriging
+    #: model, which interpolates, is fitted to every run)
+    interpolates = False
+
     def __init__(self, X, y, terms, names, response="y", model="custom", select=None, alpha=0.05,
                  selection=None, dropped_rows=()):
         from scipy import stats
@@ -310,6 +319,13 @@ class ResponseSurface:
         return f"{self.response} = {text}"
 
     # -- records ---------------------------------------------------------------------------
+    def fit_summary(self) -> dict:
+        """The fit in a few JSON-ready numbers (what a surrogate driver records per round)."""
+        return jsonable({"model": self.model, "n": self.n, "r2": self.r2, "r2_adj": self.r2_adj,
+                         "r2_pred": self.r2_pred, "rmse": self.rmse, "terms": len(self.term_names),
+                         "term_names": list(self.term_names), "coefficients": self.coefficients,
+                         "equation": self.equation()})
+
     def statistics(self) -> dict:
         return {"n": self.n, "p": self.p, "df_resid": self.df_resid, "r2": self.r2, "r2_adj": self.r2_adj,
                 "r2_pred": self.r2_pred, "press": self.press, "s": self.s, "rmse": self.rmse, "sse": self.sse,
@@ -555,6 +571,51 @@ def fit(X, y, model="quadratic", names=None, select=None, alpha: float = 0.05, d
     return ResponseSurface(Xa, ya, terms, names, response, label, select, alpha, steps, bad)
 
 
+KRIGING_OPTIONS = ("kernel", "trend", "starts")
+
+
+def fit_model(X, y, model="quadratic", names=None, response: str = "y", select=None, alpha: float = 0.05,
+              options: dict | None = None, seed: int = 0, drop_nonfinite: bool = False):
+    """Fit one response with a polynomial (:func:`fit`) or a kriging model (:func:`optdesign.kriging.fit`).
+
+    Parameters
+    ----------
+    X, y, names, response, drop_nonfinite
+        As in :func:`fit`.
+    model : {"linear", "interaction", "quadratic", "cubic", "kriging"} or list of terms
+        A polynomial model, or ``"kriging"``. A kriging model interpolates and takes each point
+        once, so replicated runs (the centre runs of a Box-Behnken design) are averaged.
+    select, alpha
+        Term selection of a polynomial (see :func:`fit`).
+    options : dict, optional
+        ``kernel``, ``trend`` and ``starts`` of :func:`optdesign.kriging.fit`.
+    seed : int
+        Seed of the kriging hyperparameter search.
+
+    Returns
+    -------
+    ResponseSurface or KrigingModel
+        Either has ``predict``, ``expression``, ``fit_summary``, ``plot_predicted``, ``save`` and
+        ``interpolates``.
+    """
+    if isinstance(model, str) and model == "kriging":
+        from . import kriging
+
+        opts = dict(options or {})
+        unknown = sorted(set(opts) - set(KRIGING_OPTIONS))
+        if unknown:
+            raise InputError(f"unknown kriging option(s) {', '.join(unknown)}; options are {', '.join(KRIGING_OPTIONS)}")
+        if select is not None:
+            raise InputError(f"select={select!r} chooses polynomial terms; a kriging model has none: drop select")
+        return kriging.fit(X, y, names=names, response=response, seed=seed, drop_nonfinite=drop_nonfinite,
+                           replicates="average", **opts)
+    if options:
+        raise InputError(f"options {sorted(options)} belong to model='kriging'; a polynomial model takes select and "
+                         "alpha")
+    return fit(X, y, model=model, names=names, select=select, alpha=alpha, drop_nonfinite=drop_nonfinite,
+               response=response)
+
+
 def _pvalues(X, y, terms, names):
     from scipy import stats
 
@@ -651,8 +712,7 @@ class Surrogate:
 
     def summary_text(self) -> str:
         lines = [f"surrogate of {self.source!r} on a {len(self.design)}-run {self.design.kind} design"]
-        for name, s in self.surfaces.items():
-            lines.append(f"  {name:<12} {s.p:>3} terms  R2 {s.r2:.6f}  R2adj {s.r2_adj:.6f}  R2pred {s.r2_pred:.6f}")
+        lines += [f"  {s!r}" for s in self.surfaces.values()]
         return "\n".join(lines)
 
     def to_dict(self) -> dict:
@@ -667,11 +727,12 @@ class Surrogate:
 
 
 def surrogate_problem(name: str, variables, surfaces: dict, objectives, constraints=(), outputs=(),
-                      description: str = ""):
-    """Declare a Problem whose objectives, constraints and outputs are fitted response surfaces.
+                      description: str = "", symbolic: str = "SX"):
+    """Declare a Problem whose objectives, constraints and outputs are fitted surfaces.
 
-    The one place where fitted surfaces become a symbolic (CasADi) problem; :func:`surrogate` and
-    :func:`optdesign.surrogate_optimize` both build their surrogates here.
+    The one place where fitted surfaces -- polynomials or kriging models (:func:`fit_model`) --
+    become a symbolic (CasADi) problem; :func:`surrogate` and :func:`optdesign.surrogate_optimize`
+    both build their surrogates here, and multistart, GA, Pareto and sweeps run on the result.
 
     Parameters
     ----------
@@ -680,11 +741,14 @@ def surrogate_problem(name: str, variables, surfaces: dict, objectives, constrai
         Keyword arguments of :meth:`Problem.variable` (``name``, ``lower``, ``upper``, ...), in
         the order of the surfaces' columns.
     surfaces : dict
-        Response name -> :class:`ResponseSurface`.
+        Response name -> :class:`ResponseSurface` or :class:`~optdesign.kriging.KrigingModel`
+        (anything with ``expression(variables)``; a kriging surface enters as its mean).
     objectives : list of (name, sense, unit)
         ``sense`` is ``"min"`` or ``"max"``.
     constraints : list of (name, lower, upper)
     outputs : list of (name, unit)
+    symbolic : {"SX", "MX"}
+        Symbol type of the Problem (MX keeps a kriging expression of many runs small).
     """
     from .problem import Problem, bounded
 
@@ -693,7 +757,7 @@ def surrogate_problem(name: str, variables, surfaces: dict, objectives, constrai
     for n in [o[0] for o in objectives] + [c[0] for c in constraints] + [o[0] for o in outputs]:
         if n not in surfaces:
             raise InputError(f"no fitted surface for response {n!r}; fitted: {', '.join(surfaces)}")
-    s = Problem(name, description=description)
+    s = Problem(name, description=description, symbolic=symbolic)
     xs = [s.variable(**v) for v in variables]
     for n, sense, unit in objectives:
         expr = surfaces[n].expression(xs)
@@ -706,8 +770,8 @@ def surrogate_problem(name: str, variables, surfaces: dict, objectives, constrai
 
 
 def surrogate(problem, design="bbd", *, evaluate=None, model="quadratic", select=None, alpha: float = 0.05,
-              executor=None, name: str | None = None, progress: bool | None = None, drop_nonfinite: bool = False,
-              **design_kw) -> Surrogate:
+              model_options: dict | None = None, seed: int = 0, executor=None, name: str | None = None,
+              progress: bool | None = None, drop_nonfinite: bool = False, **design_kw) -> Surrogate:
     """Design -> evaluate -> fit -> a surrogate Problem, in one call.
 
     Every objective, constraint and output of ``problem`` is evaluated on the design, fitted with
@@ -725,7 +789,8 @@ def surrogate(problem, design="bbd", *, evaluate=None, model="quadratic", select
         ``evaluate(point: dict) -> dict`` returning a value for every objective, constraint and
         output name (a simulator); mapped over the points with ``executor``. Default: evaluate the
         problem's expressions in one mapped CasADi call.
-    model, select, alpha : see :func:`fit`.
+    model, select, alpha, model_options, seed : see :func:`fit_model` (``model="kriging"`` fits
+        kriging models; ``model_options`` are its kernel, trend and starts).
 
     Returns
     -------
@@ -765,15 +830,16 @@ def surrogate(problem, design="bbd", *, evaluate=None, model="quadratic", select
                 raise InputError(f"evaluate() returned no value for {missing} at run {i}; it must return a dict "
                                  f"with keys {wanted}")
         responses = {n: np.array([float(r[n]) for r in rows]) for n in wanted}
-    surfaces = {n: fit(d.points, responses[n], model=model, names=d.names, select=select, alpha=alpha,
-                       response=n, drop_nonfinite=drop_nonfinite) for n in wanted}
+    surfaces = {n: fit_model(d.points, responses[n], model=model, names=d.names, select=select, alpha=alpha,
+                             options=model_options, seed=seed, response=n, drop_nonfinite=drop_nonfinite)
+                for n in wanted}
     variables = [dict(name=v.name, lower=v.lower, upper=v.upper, unit=v.unit, label=v.label, scale=v.scale,
                       display_unit=v.display_unit, display_factor=v.display_factor) for v in problem.variables]
     s = surrogate_problem(name or f"{problem.name}-surrogate", variables, surfaces,
                           objectives=[(o.name, o.sense, o.unit) for o in problem.objectives],
                           constraints=[(c.name, c.lower, c.upper) for c in problem.constraints],
                           outputs=[(n, problem.output_units.get(n)) for n in outs],
-                          description=f"{model} response-surface surrogate of {problem.name} "
-                                      f"({len(d)}-run {d.kind} design)")
+                          description=f"{model if isinstance(model, str) else 'custom'} surrogate of "
+                                      f"{problem.name} ({len(d)}-run {d.kind} design)")
     s.metadata["surrogate_of"] = problem.name
     return Surrogate(problem=s, surfaces=surfaces, design=d, responses=responses, source=problem.name)

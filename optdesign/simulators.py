@@ -7,6 +7,12 @@ A simulator is anything callable as ``simulate(x: dict) -> dict``: it takes the 
 * :class:`Command`, an adapter for an external program (ABAQUS, LS-DYNA, a shell script): it
   fills an argv template with the point, runs it with a timeout and retries, and parses its output.
 
+A Problem can name the simulator behind its responses: ``p.metadata["simulator"] = simulate``
+(a problem file or plugin does this in ``build()``). :func:`for_problem` returns it, or, when the
+problem names none, a :class:`ProblemSimulator` that evaluates the problem's own expressions (a
+test function, or a cheap model standing in for the expensive one). The surrogate drivers use it
+when they are given a Problem and no simulator, and so does ``optdesign ego PROBLEM``.
+
 :func:`evaluate_points` runs a simulator over many points through an executor
 (:mod:`optdesign.execution`) and returns one :class:`Evaluation` per point. A failed, timed-out or
 non-finite evaluation is never dropped: it is kept with ``ok=False`` and its message, and the caller
@@ -33,8 +39,8 @@ from typing import Callable, Sequence
 from .errors import InputError, SimulatorError
 from .run import Run
 
-__all__ = ["Evaluation", "Command", "as_simulator", "evaluate_points", "parse_json", "parse_key_value",
-           "SimulatorError"]
+__all__ = ["Evaluation", "Command", "ProblemSimulator", "as_simulator", "for_problem", "evaluate_points",
+           "parse_json", "parse_key_value", "SimulatorError"]
 
 
 @dataclass
@@ -217,6 +223,42 @@ class Command:
             except SimulatorError as exc:
                 last = exc
         raise SimulatorError(f"{last} (after {self.retries + 1} attempt(s))")
+
+
+class ProblemSimulator:
+    """A Problem's own expressions as a simulator: ``x -> {objective, constraint and output name: value}``.
+
+    Parameters
+    ----------
+    problem : Problem or CompiledProblem
+    params : dict, optional
+        Parameter values (default the declared ones).
+    """
+
+    def __init__(self, problem, params: dict | None = None):
+        from . import compiled
+
+        self.cp = compiled.compile(problem)
+        self.pvec = self.cp.param_vector(params)
+        self.name = self.cp.name
+
+    def __call__(self, x: dict) -> dict:
+        ev = self.cp.evaluate(x, pvec=self.pvec)
+        return {**ev["objectives"], **ev["constraints"], **ev["outputs"]}
+
+    def __repr__(self) -> str:
+        return f"ProblemSimulator({self.name!r})"
+
+
+def for_problem(problem, params: dict | None = None) -> Callable[[dict], dict]:
+    """The simulator a Problem names in ``metadata["simulator"]``, else its own expressions (:class:`ProblemSimulator`)."""
+    declared = getattr(problem, "metadata", {}).get("simulator")
+    if declared is not None:
+        return as_simulator(declared)
+    if not (hasattr(problem, "variables") and hasattr(problem, "objectives")):
+        raise InputError(f"no simulator given: pass simulate(x: dict) -> dict, or a Problem (whose expressions, or "
+                         f"metadata['simulator'], are evaluated); got a {type(problem).__name__} spec")
+    return ProblemSimulator(problem, params)
 
 
 def as_simulator(simulator) -> Callable[[dict], dict]:

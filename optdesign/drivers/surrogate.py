@@ -22,7 +22,13 @@ Usage::
 
 A Problem can serve as the specification: its variables, and the *names*, senses and limits of
 its objective and constraints (the response names the simulator returns), e.g. the thesis problem
-``problems.crosstube_sea.build()``; its expressions are not used.
+``problems.crosstube_sea.build()``; its expressions are not used unless no simulator is given
+(then the simulator is the one the problem names, else its own expressions:
+:func:`optdesign.simulators.for_problem`).
+
+``model="kriging"`` fits kriging models (:func:`optdesign.rsm.fit_model`) instead of
+polynomials; an interpolating model is fitted to every run in every round (a polynomial to the
+runs near its trust region), and the surrogate is solved inside the trust region as before.
 """
 from __future__ import annotations
 
@@ -143,6 +149,28 @@ class SurrogateSpec:
         return jsonable({"name": self.name, "variables": self.variables, "objective": self.objective,
                          "sense": self.sense, "constraints": self.constraints, "outputs": self.outputs})
 
+    def violations(self, values: dict, rtol: float) -> dict:
+        """Constraint name -> violation of the responses ``values`` (> 0: violated by more than
+        ``rtol`` of the limit's size; a missing or non-finite response is infinitely violated)."""
+        out = {}
+        for c, (lo, hi) in self.constraints.items():
+            v = values.get(c, float("nan"))
+            if not math.isfinite(v):
+                out[c] = float("inf")
+                continue
+            viol = max(lo - v if math.isfinite(lo) else 0.0, v - hi if math.isfinite(hi) else 0.0, 0.0)
+            finite = [abs(b) for b in (lo, hi) if math.isfinite(b)]
+            scale = max(finite) if finite else 1.0
+            out[c] = viol if viol > rtol * max(scale, 1e-12) else 0.0
+        return out
+
+
+def resolve_simulator(spec, simulator):
+    """``simulator`` checked, or (None) the one a Problem spec names or its own expressions."""
+    from ..simulators import as_simulator, for_problem
+
+    return for_problem(spec) if simulator is None else as_simulator(simulator)
+
 
 def _template_problem(spec: SurrogateSpec, box=None, name=None):
     """A Problem with the spec's variables (bounds ``box`` if given), for designs and surrogates."""
@@ -157,14 +185,11 @@ def _template_problem(spec: SurrogateSpec, box=None, name=None):
     return p, syms
 
 
-def _fit_all(spec, X, Y, model, select, alpha):
-    from .. import rsm
+def _fit_all(spec, X, Y, model, select, alpha, options, seed):
+    from ..rsm import fit_model
 
-    surfaces = {}
-    for j, name in enumerate(spec.responses):
-        surfaces[name] = rsm.fit(X, Y[:, j], model=model, names=spec.names, select=select, alpha=alpha,
-                                 response=name)
-    return surfaces
+    return {name: fit_model(X, Y[:, j], model=model, names=spec.names, select=select, alpha=alpha, options=options,
+                            seed=seed, response=name) for j, name in enumerate(spec.responses)}
 
 
 def _surrogate_problem(spec, surfaces, box, round_no):
@@ -176,30 +201,12 @@ def _surrogate_problem(spec, surfaces, box, round_no):
                              objectives=[(spec.objective, spec.sense, None)],
                              constraints=[(c, lo, hi) for c, (lo, hi) in spec.constraints.items()],
                              outputs=[(o, None) for o in spec.outputs],
-                             description=f"response-surface surrogate of {spec.name}")
+                             description=f"surrogate of {spec.name}")
 
 
-def _fit_stats(s) -> dict:
-    return {"r2": s.r2, "r2_adj": s.r2_adj, "r2_pred": s.r2_pred, "terms": len(s.term_names),
-            "term_names": list(s.term_names), "rmse": s.rmse, "n": s.n}
-
-
-def _violations(spec, values: dict, rtol: float) -> dict:
-    """Constraint name -> violation (> 0 means violated beyond ``rtol`` of the limit's size)."""
-    out = {}
-    for c, (lo, hi) in spec.constraints.items():
-        v = values.get(c, float("nan"))
-        if not math.isfinite(v):
-            out[c] = float("inf")
-            continue
-        viol = max(lo - v if math.isfinite(lo) else 0.0, v - hi if math.isfinite(hi) else 0.0, 0.0)
-        scale = max(abs(b) for b in (lo, hi) if math.isfinite(b)) if any(math.isfinite(b) for b in (lo, hi)) else 1.0
-        out[c] = viol if viol > rtol * max(scale, 1e-12) else 0.0
-    return out
-
-
-def surrogate_optimize(spec, simulator, *, design="bbd", design_options: dict | None = None, model="quadratic",
-                       select=None, alpha: float = 0.05, outputs=(), starts: int = 50, seed: int = 0,
+def surrogate_optimize(spec, simulator=None, *, design="bbd", design_options: dict | None = None, model="quadratic",
+                       select=None, alpha: float = 0.05, model_options: dict | None = None, outputs=(),
+                       starts: int = 50, seed: int = 0,
                        method: str = "sqp", tolerance: float = 0.02, constraint_tolerance: float = 1e-3,
                        max_rounds: int = 6, max_evaluations: int | None = 250, trust_radius: float = 0.25,
                        shrink: float = 0.5, refine_design="bbd", refine_options: dict | None = None,
@@ -211,13 +218,15 @@ def surrogate_optimize(spec, simulator, *, design="bbd", design_options: dict | 
     ----------
     spec : SurrogateSpec, dict or Problem
         Variables with bounds, the objective response and its sense, constrained responses.
-    simulator : callable or optdesign.simulators.Command
-        ``simulate(x: dict) -> dict`` returning at least every response of the spec.
+    simulator : callable or optdesign.simulators.Command, optional
+        ``simulate(x: dict) -> dict`` returning at least every response of the spec; default
+        (a Problem spec) the simulator it names or its own expressions.
     design : str or doe.Design
         First-round design kind for :func:`optdesign.doe.design` (default ``"bbd"``; with the
         default ``design_options`` that is 27 runs for 4 variables: ``center=3``).
-    model, select, alpha
-        Response-surface model and term selection (see :func:`optdesign.rsm.fit`).
+    model, select, alpha, model_options
+        Surface model: a polynomial and its term selection (:func:`optdesign.rsm.fit`), or
+        ``"kriging"`` with ``model_options`` (kernel, trend, starts; :func:`optdesign.rsm.fit_model`).
     outputs : sequence of str
         Extra responses to fit and report.
     starts, seed, method
@@ -258,12 +267,12 @@ def surrogate_optimize(spec, simulator, *, design="bbd", design_options: dict | 
         On Ctrl-C, after the completed evaluations are stored.
     """
     from .. import doe
-    from ..simulators import as_simulator, evaluate_points
+    from ..simulators import evaluate_points
     from .multistart import multistart
 
     t0 = time.perf_counter()
+    simulator = resolve_simulator(spec, simulator)
     spec = SurrogateSpec.coerce(spec, outputs)
-    simulator = as_simulator(simulator)
     for name, val, ok in (("tolerance", tolerance, tolerance > 0), ("trust_radius", trust_radius, 0 < trust_radius <= 1),
                           ("shrink", shrink, 0 < shrink < 1), ("constraint_tolerance", constraint_tolerance,
                                                                 constraint_tolerance >= 0)):
@@ -288,6 +297,7 @@ def surrogate_optimize(spec, simulator, *, design="bbd", design_options: dict | 
     # what defines the evaluations (the budget, max_rounds / max_evaluations, may grow on resume)
     options = {"spec": spec.to_dict(), "first_design": digest(d0.points), "runs": len(d0),
                "model": plain(model), "select": plain(select), "alpha": alpha, "starts": starts, "method": method,
+               **({"model_options": plain(model_options)} if model_options else {}),
                "tolerance": tolerance, "constraint_tolerance": constraint_tolerance,
                "trust_radius": trust_radius, "shrink": shrink, "refine_design": plain(refine_design),
                "refine_options": plain(refine_options)}
@@ -335,7 +345,7 @@ def surrogate_optimize(spec, simulator, *, design="bbd", design_options: dict | 
             ok = [e for e in evaluations if e.ok]
             X_all = np.array([[e.x[k] for k in names] for e in ok])
             Y_all = np.array([[e.responses[r] for r in spec.responses] for e in ok])
-            if round_no == 0:
+            if round_no == 0 or (surfaces and next(iter(surfaces.values())).interpolates):
                 X, Y = X_all, Y_all
             else:
                 blo = np.array([box[k][0] for k in names])
@@ -348,7 +358,7 @@ def surrogate_optimize(spec, simulator, *, design="bbd", design_options: dict | 
                     inside = dist <= np.sort(dist)[min(need, len(dist)) - 1] + 1e-12
                 X, Y = X_all[inside], Y_all[inside]
             try:
-                surfaces = _fit_all(spec, X, Y, model, select, alpha)
+                surfaces = _fit_all(spec, X, Y, model, select, alpha, model_options, seed)
             except InputError as exc:
                 message = f"round {round_no}: fitting failed: {exc}"
                 rounds.append({"round": round_no, "box": box, "radius": radius, "new_runs": len(new_pts),
@@ -370,7 +380,7 @@ def surrogate_optimize(spec, simulator, *, design="bbd", design_options: dict | 
                 # relative to the simulator's value; near a zero optimum, to 1e-6 of the objective's scale
                 floor = 1e-6 * float(np.max(np.abs(Y_all[:, 0]))) if Y_all.size else 0.0
                 rel = abs(f_sur - f_sim) / max(abs(f_sim), floor, 1e-300)
-                viol = _violations(spec, sim_vals, constraint_tolerance)
+                viol = spec.violations(sim_vals, constraint_tolerance)
                 feasible = not any(v > 0 for v in viol.values())
                 verified = bool(rel <= tolerance and feasible and best.success)
                 why = [] if rel <= tolerance else [f"objective off by {rel:.2%} > {tolerance:.2%}"]
@@ -383,7 +393,7 @@ def surrogate_optimize(spec, simulator, *, design="bbd", design_options: dict | 
                 message = f"round {round_no}: verification run failed: {ver.message}"
             rounds.append({
                 "round": round_no, "box": box, "radius": radius, "new_runs": len(new_pts) + 1,
-                "fit_runs": int(len(X)), "fits": {r: _fit_stats(s) for r, s in surfaces.items()},
+                "fit_runs": int(len(X)), "fits": {r: s.fit_summary() for r, s in surfaces.items()},
                 "x": xstar, "surrogate": sur_vals, "simulator": sim_vals, "rel_error": rel,
                 "violations": viol, "feasible": feasible, "verified": verified,
                 "surrogate_starts": ms.starts, "converged_to_best": ms.converged_to_best, "message": message,

@@ -28,7 +28,7 @@ class SurrogateResult(HasBest):
     evaluations : list of Evaluation
         Every simulator run, failed ones included (``ok=False`` with a message).
     surfaces : dict
-        Response name -> the last round's ResponseSurface.
+        Response name -> the last round's fitted surface (ResponseSurface or KrigingModel).
     problem : Problem
         The last round's surrogate Problem.
     round_surfaces : list of dict
@@ -71,8 +71,7 @@ class SurrogateResult(HasBest):
             "simulator": self.simulator, "rounds": self.rounds, "evaluations": len(self.evaluations),
             "failed_evaluations": [e.to_dict() for e in self.failures], "wall_time": self.wall_time,
             "resumed": self.resumed,
-            "surfaces": {k: {"terms": s.term_names, "coefficients": s.coefficients, "equation": s.equation()}
-                         for k, s in self.surfaces.items()},
+            "surfaces": {k: s.fit_summary() for k, s in self.surfaces.items()},
         })
 
     def evaluations_csv(self, path) -> Path:
@@ -111,8 +110,9 @@ class SurrogateResult(HasBest):
         return paths
 
     def plot_parity(self, response: str, path=None):
-        """Simulator against surrogate at the runs of the last fit."""
-        return self.surfaces[response].plot_predicted(path, actual="simulator", predicted="surrogate")
+        """Simulator against surrogate at the runs of the last fit (a kriging model, which
+        interpolates them, is shown with its leave-one-out predictions)."""
+        return self.surfaces[response].plot_predicted(path, actual="simulator")
 
     def summary_text(self) -> str:
         obj = self.spec.objective

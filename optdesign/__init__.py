@@ -8,7 +8,7 @@ from .problem import Problem, bounded
 from .compiled import CompiledProblem, compile
 from .history import History
 from .results import (Result, MultistartResult, Optimum, GeneticResult, GeneticStudy, ParetoFront, RootResult,
-                      SweepResult, SurrogateResult)
+                      SweepResult, SurrogateResult, EGOResult)
 from .study import Study, StudyInterrupted
 from .drivers.local import solve
 from .drivers.multistart import multistart
@@ -17,6 +17,7 @@ from .drivers.pareto import pareto
 from .drivers.roots import solve_root
 from .drivers.sweep import sweep
 from .drivers.surrogate import SurrogateSpec, surrogate_optimize
+from .drivers.ego import ego
 from . import doe, kriging, rsm, simulators
 from .report import reproduction, row
 
@@ -27,6 +28,7 @@ __all__ = [
     "Result", "MultistartResult", "Optimum", "Study", "StudyInterrupted",
     "solve", "multistart", "genetic", "genetic_study", "GeneticResult", "GeneticStudy", "pareto", "ParetoFront",
     "solve_root", "RootResult", "sweep", "SweepResult", "SurrogateSpec", "SurrogateResult", "surrogate_optimize",
+    "ego", "EGOResult",
     "doe", "kriging", "rsm", "simulators", "__version__",
     "row", "reproduction",
 ]

@@ -276,6 +276,21 @@ def cmd_sweep(args) -> int:
     return _finish(args, problem, result, "sweep", t0=t0)
 
 
+def cmd_ego(args) -> int:
+    import optdesign as od
+
+    problem, params = _load(args.problem, _pairs(args.param, "--param"))
+    if params and problem.metadata.get("simulator") is not None:
+        raise InputError(f"--param sets parameters of {problem.name!r}'s expressions, but the problem names its own "
+                         "simulator (metadata['simulator']), which does not read them; drop --param")
+    simulator = od.simulators.for_problem(problem, params)
+    t0 = time.perf_counter()
+    result = od.ego(problem, simulator, budget=args.budget, seed=args.seed, initial=args.initial, q=args.q,
+                    batch=args.batch, tolerance=args.tolerance, progress=False if args.quiet else None,
+                    **_executor_kw(args))
+    return _finish(args, problem, result, "ego", seed=args.seed, t0=t0, extra={"budget": args.budget})
+
+
 def cmd_reproduce(args) -> int:
     from .report import reproduce_all
 
@@ -358,6 +373,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--guess", action="append", metavar="k=v", help="initial guess of an unknown")
     p = add("sweep", cmd_sweep, "solve over a grid of parameters")
     p.add_argument("--grid", action="append", metavar="k=start:stop:count", required=True)
+    add_exec(p)
+    p = add("ego", cmd_ego, "constrained efficient global optimisation of the problem's simulator (kriging)")
+    p.add_argument("--budget", type=_positive_int, default=40, help="simulator calls in all (default 40)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--initial", type=_positive_int, help="runs of the initial Latin hypercube (default 2k+1)")
+    p.add_argument("--q", type=_positive_int, default=1, help="points per round (default 1)")
+    p.add_argument("--batch", default="believer", choices=["believer", "liar"], help="how a round's later points "
+                   "are chosen")
+    p.add_argument("--tolerance", type=float, default=1e-6, help="stop when max EI x PoF falls below this times "
+                   "the objective's observed range (default 1e-6; 0: never)")
     add_exec(p)
     p = add("reproduce", cmd_reproduce, "reproduce the thesis tables and figures", problem=False, params=False)
     p.set_defaults(out=None)

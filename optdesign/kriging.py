@@ -842,5 +842,72 @@ def log_probability_of_feasibility(mean, variance, lower: float, upper: float, f
     return 0 * mean
 
 
+# runs from which the infill problem uses MX symbols: the variance's n x n product is n² SX nodes, and
+# building the exact Hessian of the criterion on them costs more than the MX evaluations save from
+# about 40 runs (one round's criterion build, screen and 20 SQP solves, 2-D and 6-D, measured side by side)
+MX_FROM_RUNS = 40
+VARIANCE_FLOOR = 1e-10  # of sigma²: the variance below which the standard deviation is held (rounding noise)
+
+
+def infill_problem(models: dict, objective: str, sense: str = "min", constraints: dict | None = None,
+                   best: float | None = None, bounds: dict | None = None, name: str = "infill"):
+    """The constrained EGO infill criterion as a Problem: maximise ``log EI(x) + sum_j log PoF_j(x)``.
+
+    Parameters
+    ----------
+    models : dict
+        Response name -> :class:`KrigingModel`, all of the same inputs (``names``).
+    objective : str
+        The response whose expected improvement is sought; ``sense`` is ``"min"`` or ``"max"``.
+    constraints : dict, optional
+        Response name -> (lower, upper), either side possibly infinite.
+    best : float or None
+        The best feasible objective observed (declared sense). None: no run is feasible yet, and
+        the criterion is the probability of feasibility alone.
+    bounds : dict, optional
+        Input name -> (lower, upper); default the range of the runs.
+
+    Returns
+    -------
+    Problem
+        One objective, ``log_criterion``, to maximise; outputs ``log_ei`` and ``log_pof`` (the
+        parts) and, per response, ``mean_<name>`` and ``std_<name>``.
+    """
+    from .problem import Problem
+
+    first = models[objective]
+    n = max(m.n for m in models.values())
+    p = Problem(name, description=f"EGO infill criterion on kriging models of {', '.join(models)}",
+                symbolic="MX" if n >= MX_FROM_RUNS else "SX")
+    xs = []
+    for j, var in enumerate(first.names):
+        lo, hi = (bounds or {}).get(var, (float(first.X[:, j].min()), float(first.X[:, j].max())))
+        xs.append(p.variable(var, lower=lo, upper=hi))
+    parts = {}
+    for resp, m in models.items():
+        floor = VARIANCE_FLOOR * m.process_variance
+        mean, var = m.mean_expression(xs), m.variance_expression(xs)
+        parts[resp] = (mean, var, floor)
+        p.output(f"mean_{_file_stem(resp)}", mean)
+        p.output(f"std_{_file_stem(resp)}", ca.sqrt(ca.fmax(var, floor)))
+    log_pof = 0
+    for resp, (lo, hi) in (constraints or {}).items():
+        mean, var, floor = parts[resp]
+        log_pof = log_pof + log_probability_of_feasibility(mean, var, lo, hi, floor)
+    log_pof = log_pof + 0 * parts[objective][0]      # an expression even without constraints
+    if best is None:
+        criterion, log_ei = log_pof, 0 * log_pof
+    else:
+        mean, var, floor = parts[objective]
+        sign = -1.0 if sense == "max" else 1.0
+        log_ei = log_expected_improvement(sign * mean, var, sign * float(best), floor)
+        criterion = log_ei + log_pof
+    p.maximize(criterion, name="log_criterion")
+    p.output("log_ei", log_ei)
+    p.output("log_pof", log_pof)
+    return p
+
+
 __all__ = ["fit", "KrigingModel", "KERNELS", "TRENDS", "correlation", "trend_basis", "trend_size",
-           "average_replicates", "log_normal_cdf", "log_expected_improvement", "log_probability_of_feasibility"]
+           "average_replicates", "log_normal_cdf", "log_expected_improvement", "log_probability_of_feasibility",
+           "infill_problem"]

@@ -42,6 +42,8 @@ RESULTS = {
     "surrogate": lambda: od.surrogate_optimize(
         {"variables": {"a": (0, 1), "b": (0, 1), "c": (0, 1)}, "objective": "f", "constraints": {"g": ("<=", 1.0)}},
         bowl),
+    "ego": lambda: od.ego({"variables": {"a": (0, 1), "b": (0, 1), "c": (0, 1)}, "objective": "f",
+                           "constraints": {"g": ("<=", 1.0)}}, bowl, budget=10, seed=0, starts=6),
 }
 
 
@@ -84,6 +86,9 @@ def test_results_with_one_answer_read_through_to_it(result):
             continue                                   # verified on the simulator, not just solved
         if field == "history" and name == "genetic":
             assert res.history.kind == "generation"    # its own: the generations, not the polish's
+            continue
+        if field == "history" and name == "ego":
+            assert res.history.kind == "evaluation"    # its own: best verified objective per simulator call
             continue
         assert getattr(res, field) is getattr(res.best, field), field
 

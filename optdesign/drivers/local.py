@@ -10,13 +10,14 @@ class LocalSolve:
     """One local solve of a compiled problem from a start point, as a picklable executor unit:
     ``x0 -> Result`` (a multistart's start, a GA individual's polish, an epsilon-constraint row)."""
 
-    def __init__(self, cp, pvec, method: str, objective: int, history: bool = False):
+    def __init__(self, cp, pvec, method: str, objective: int, history: bool = False, options: dict | None = None):
         self.cp, self.pvec, self.method, self.objective, self.history = cp, pvec, method, objective, history
+        self.options = options
 
     def __call__(self, x0, epsilon_upper=None, method: str | None = None) -> Result:
         method = method or self.method
         raw = self.cp.solve_nlp(x0, self.pvec, method=method, objective=self.objective, history=self.history,
-                                epsilon_upper=epsilon_upper)
+                                epsilon_upper=epsilon_upper, options=self.options if method == self.method else None)
         return result_from_raw(self.cp, raw, self.pvec, method, self.objective, x0=x0)
 
 

@@ -111,7 +111,7 @@ def _start_from_record(index, record):
 def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=None, resume: bool = False,
                method: str = "sqp", params: dict | None = None, objective=0, tol_x: float = 1e-3,
                tol_f: float = 1e-4, history: bool = True, progress: bool | None = None,
-               workers: int | None = None, scheduler: str | None = None) -> MultistartResult:
+               workers: int | None = None, scheduler: str | None = None, options: dict | None = None) -> MultistartResult:
     """Local solves from many start points; cluster the answers into distinct optima.
 
     Parameters
@@ -134,6 +134,9 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
     scheduler : str, optional
         Address of a running Dask scheduler (implies ``executor="dask"``).
     method : {"sqp", "ipopt", "slsqp"}
+    options : dict, optional
+        nlpsol options of every local solve, e.g. ``{"convexify_strategy": "eigen-clip"}``: an
+        sqp solve of an indefinite problem (the EGO infill criterion) can otherwise step uphill.
     tol_x, tol_f : float
         Two runs are the same optimum when their scaled x differ by at most ``tol_x`` (inf-norm)
         and their objectives by at most ``tol_f`` relative.
@@ -162,12 +165,13 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
     n = len(points)
     sampler_name = sampler if isinstance(sampler, str) else "list"
     t0 = time.perf_counter()
-    options = {"starts": n, "sampler": sampler_name, "points": digest(points), "method": method,
-               "params": cp.params_dict(pvec), "objective": cp.objective_names[idx]}
-    with Run(cp, "multistart", seed=seed, options=options, store=store, resume=resume, executor=executor,
+    study_options = {"starts": n, "sampler": sampler_name, "points": digest(points), "method": method,
+               "params": cp.params_dict(pvec), "objective": cp.objective_names[idx],
+               **({"options": options} if options else {})}
+    with Run(cp, "multistart", seed=seed, options=study_options, store=store, resume=resume, executor=executor,
              workers=workers, scheduler=scheduler, kind="start", total=n, progress=progress,
              require_seed=True) as run:
-        values = run.map_units("start", _StartUnit(cp, pvec, method, idx), list(points),
+        values = run.map_units("start", _StartUnit(cp, pvec, method, idx, options=options), list(points),
                                save=lambda i, value: _start_record(cp, points[i], value), load=_start_from_record,
                                desc=f"multistart {cp.name}")
         runs = [v.result if isinstance(v, UnitFailure) else v for v in values]
@@ -176,7 +180,8 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
         best = pick_best(cp, runs, idx)
         best_index = next(i for i, r in enumerate(runs) if r is best)
         if history and best.status != "error":
-            best = solve(cp, x0=points[best_index], method=method, params=params, objective=idx, history=True)
+            best = solve(cp, x0=points[best_index], method=method, params=params, objective=idx, history=True,
+                         options=options)
             if len(best.history):
                 run.record_iterations("start", best_index, best.history.rows)
         converged = next((o.count for o in optima if best_index in o.starts), 0)

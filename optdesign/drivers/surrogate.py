@@ -149,9 +149,21 @@ class SurrogateSpec:
         return jsonable({"name": self.name, "variables": self.variables, "objective": self.objective,
                          "sense": self.sense, "constraints": self.constraints, "outputs": self.outputs})
 
+    def template(self, box=None, name=None):
+        """A Problem with the spec's variables (bounds ``box`` if given), for designs and surrogates."""
+        from ..problem import Problem
+
+        p = Problem(name or f"{self.name}-surrogate", description=f"surrogate of {self.name}")
+        for k, (lo, hi) in self.variables.items():
+            if box is not None:
+                lo, hi = box[k]
+            p.variable(k, lower=lo, upper=hi, unit=self.units.get(k))
+        return p
+
     def violations(self, values: dict, rtol: float) -> dict:
         """Constraint name -> violation of the responses ``values`` (> 0: violated by more than
-        ``rtol`` of the limit's size; a missing or non-finite response is infinitely violated)."""
+        ``rtol`` of the limit's size, or ``rtol`` itself for a zero limit; a missing or non-finite
+        response is infinitely violated)."""
         out = {}
         for c, (lo, hi) in self.constraints.items():
             v = values.get(c, float("nan"))
@@ -159,9 +171,9 @@ class SurrogateSpec:
                 out[c] = float("inf")
                 continue
             viol = max(lo - v if math.isfinite(lo) else 0.0, v - hi if math.isfinite(hi) else 0.0, 0.0)
-            finite = [abs(b) for b in (lo, hi) if math.isfinite(b)]
-            scale = max(finite) if finite else 1.0
-            out[c] = viol if viol > rtol * max(scale, 1e-12) else 0.0
+            # relative to the limit's size; a zero limit (g <= 0) is measured in the response's units
+            scale = max([abs(b) for b in (lo, hi) if math.isfinite(b)] + [0.0]) or 1.0
+            out[c] = viol if viol > rtol * scale else 0.0
         return out
 
 
@@ -170,19 +182,6 @@ def resolve_simulator(spec, simulator):
     from ..simulators import as_simulator, for_problem
 
     return for_problem(spec) if simulator is None else as_simulator(simulator)
-
-
-def _template_problem(spec: SurrogateSpec, box=None, name=None):
-    """A Problem with the spec's variables (bounds ``box`` if given), for designs and surrogates."""
-    from ..problem import Problem
-
-    p = Problem(name or f"{spec.name}-surrogate", description=f"response-surface surrogate of {spec.name}")
-    syms = {}
-    for k, (lo, hi) in spec.variables.items():
-        if box is not None:
-            lo, hi = box[k]
-        syms[k] = p.variable(k, lower=lo, upper=hi, unit=spec.units.get(k))
-    return p, syms
 
 
 def _fit_all(spec, X, Y, model, select, alpha, options, seed):
@@ -284,7 +283,7 @@ def surrogate_optimize(spec, simulator=None, *, design="bbd", design_options: di
     lo = np.array([spec.variables[k][0] for k in names])
     hi = np.array([spec.variables[k][1] for k in names])
     span = hi - lo
-    template, _ = _template_problem(spec)
+    template = spec.template()
     if isinstance(design, doe.Design):
         d0 = design
     else:
@@ -334,7 +333,7 @@ def surrogate_optimize(spec, simulator=None, *, design="bbd", design_options: di
                 # keep a minimum width where the centre sits on a bound
                 blo = np.where(bhi - blo < 1e-9 * span, np.maximum(lo, bhi - 1e-6 * span), blo)
                 box = {k: (float(a), float(b)) for k, a, b in zip(names, blo, bhi)}
-                tp, _ = _template_problem(spec, box)
+                tp = spec.template(box)
                 ropts = dict(refine_options or ({"center": 1} if refine_design in ("bbd", "box_behnken") else {}))
                 new_pts = doe.design(tp, refine_design, **ropts).as_dicts()
                 if max_evaluations is not None and len(evaluations) + len(new_pts) + 1 > max_evaluations:

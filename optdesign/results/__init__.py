@@ -9,6 +9,7 @@
 ``roots``          :class:`RootResult`
 ``sweep``          :class:`SweepResult`
 ``surrogate``      :class:`SurrogateResult`
+``ego``            :class:`EGOResult`
 =================  ======================================================================
 """
 from .base import HasBest, ResultContract, jsonable, value_line, write_json, write_rows
@@ -19,10 +20,11 @@ from .pareto import ParetoFront, hypervolume_min, nondominated_mask, unique_rows
 from .roots import RootResult
 from .sweep import SweepResult
 from .surrogate import SurrogateResult
+from .ego import EGOResult
 
 __all__ = [
     "ResultContract", "HasBest", "jsonable", "value_line", "write_json", "write_rows",
     "Result", "result_from_raw", "failed_result", "MultistartResult", "Optimum", "GeneticResult", "GeneticStudy",
     "plot_generations", "ParetoFront", "hypervolume_min", "nondominated_mask", "unique_rows", "RootResult",
-    "SweepResult", "SurrogateResult",
+    "SweepResult", "SurrogateResult", "EGOResult",
 ]

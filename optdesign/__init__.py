@@ -19,7 +19,7 @@ from .drivers.sweep import sweep
 from .drivers.surrogate import SurrogateSpec, surrogate_optimize
 from .drivers.ego import ego
 from . import doe, kriging, rsm, simulators
-from .report import reproduction, row
+from .report import printed_precision, reproduction, row
 
 from .version import __version__  # its own module: the study store reads it without importing the package
 
@@ -30,7 +30,7 @@ __all__ = [
     "solve_root", "RootResult", "sweep", "SweepResult", "SurrogateSpec", "SurrogateResult", "surrogate_optimize",
     "ego", "EGOResult",
     "doe", "kriging", "rsm", "simulators", "__version__",
-    "row", "reproduction",
+    "row", "reproduction", "printed_precision",
 ]
 
 

@@ -103,6 +103,11 @@ Notes for users
   factorial design); with d s the first and second derivatives there are exact.
 * The variance expression is not clipped at zero: it is about 1e-12 below or above zero at the
   runs. Take ``sqrt(fmax(variance, tiny))`` for a standard deviation.
+* EGO: :func:`log_expected_improvement`, :func:`log_probability_of_feasibility` and
+  :func:`infill_problem` write the constrained infill criterion as CasADi expressions of the mean
+  and variance expressions (exact derivatives, no underflow in the tails); :meth:`KrigingModel.with_runs`
+  conditions a model on further runs with its hyperparameters held (batches, failed calls).
+  :func:`optdesign.ego` uses them.
 """
 from __future__ import annotations
 

@@ -236,6 +236,25 @@ def responses_batch(X, theta: dict, energy: str = "tuned", v0: float = V0, lift:
     return {k: np.asarray(v, float).ravel() for k, v in out.items()}
 
 
+def optimum_problem(theta: dict | None = None, energy: str = "tuned", mass_limit: float = 9.06,
+                    delta_limit: float = 0.350, n_limit: float = 3.5) -> od.Problem:
+    """The Section 3.8 problem on the reduced-order model itself (its exact expressions, no surrogate).
+
+    Maximise SEA subject to m_ct <= 9.06 kg, delta_max <= 0.350 m and n_max <= 3.5 (Eqs. 3.19-3.21)
+    over the Section 3.8 bounds: the optimum a surrogate pipeline or EGO on this simulator should find.
+    """
+    theta = calibrate(energy)["theta"] if theta is None else theta
+    p = od.Problem("crosstube-rom", description="Section 3.8 problem on the calibrated reduced-order simulator")
+    xs = [p.variable(k, lower=lo, upper=hi, unit="m", display_unit="mm", display_factor=1000.0)
+          for k, (lo, hi) in BOUNDS.items()]
+    out = _response_function(energy)(x=ca.vertcat(*xs), theta=theta_vector(theta), cond=[V0, LIFT, MASS, ME_FIXED])
+    p.maximize(out["SEA"], name="SEA", unit="J/kg")
+    p.subject_to(out["mass"] <= mass_limit, name="mass")
+    p.subject_to(out["delta_max"] <= delta_limit, name="delta_max")
+    p.subject_to(out["n_max"] <= n_limit, name="n_max")
+    return p
+
+
 # -- calibration -----------------------------------------------------------------------------------------
 def _targets():
     """(x in m, {response: thesis value}) for the baseline and the Table 3.1 rows."""

@@ -5,6 +5,11 @@ runs through the executor -> quadratic response surfaces for SEA, mass, delta_ma
 multistart on the surrogate -> verification with the simulator (Table 3.3) -> trust-region
 refinement until the surrogate and the simulator agree (``od.surrogate_optimize``).
 
+Beyond the thesis, the same simulator is optimised twice more: by the same pipeline on kriging
+models of the same 27 runs (``model="kriging"``), and by constrained EGO (``od.ego``, a 9-run
+Latin hypercube and then one run per round); all three answers are checked against the
+simulator's own optimum (multistart SQP on its exact expressions, ``crosstube_model.optimum_problem``).
+
 The specification is the thesis's own problem (``problems.crosstube_sea.build()``): its variables,
 bounds, objective (max SEA) and limits (m_ct <= 9.06 kg, delta_max <= 0.350 m, n_max <= 3.5). Only
 names, senses and limits are taken from it; the responses come from the simulator.
@@ -12,6 +17,7 @@ names, senses and limits are taken from it; the responses come from the simulato
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -243,6 +249,63 @@ def _sec_3_9_rows(sim) -> list:
     return rows
 
 
+BEYOND_BASIS = ("the reduced-order simulator's own optimum: multistart SQP on its exact expressions "
+                "(crosstube_model.optimum_problem)")
+
+
+def _beyond(cal, sim, quadratic, out_dir: Path):
+    """Kriging and EGO beside the 27-run quadratic on the same simulator: rows, a table, figures, a summary.
+
+    The same settings with ``quick`` (a quick run is checked against the committed rows)."""
+    truth = od.multistart(cm.optimum_problem(cal["theta"]), starts=40, seed=0)
+    with warnings.catch_warnings(record=True) as caught:  # cond(R) of the smooth responses: kept in the summary
+        warnings.simplefilter("always")
+        kriging = od.surrogate_optimize(crosstube_sea.build(), sim, model="kriging", constraint_tolerance=1e-4,
+                                        starts=50)
+    ego = od.ego(crosstube_sea.build(), sim, budget=40, seed=0, constraint_tolerance=1e-4)
+    kriging.save(out_dir / "kriging")
+    figures = ego.save(out_dir / "ego")
+    sea_star = truth.best.f
+
+    def loo(surface):  # leave-one-out RMSE [J/kg] and Q² (predicted R²) of an SEA surface
+        if surface.interpolates:
+            return surface.rmse_loo, surface.q2
+        return math.sqrt(surface.press / surface.n), surface.r2_pred
+
+    methods = [("quadratic RSM, 27-run BBD + trust-region refinement", len(quadratic.evaluations),
+                len(quadratic.evaluations), quadratic.simulator["SEA"], quadratic.verified, loo(quadratic.surfaces["SEA"])),
+               ("kriging, the same 27 runs + trust-region refinement", len(kriging.evaluations),
+                len(kriging.evaluations), kriging.simulator["SEA"], kriging.verified, loo(kriging.surfaces["SEA"])),
+               ("constrained EGO, 9-run LHS + one run per round", ego.calls, ego.best_index + 1, ego.best.f,
+                ego.success, loo(ego.models["SEA"]))]
+    rows, table = [], []
+    for label, calls, to_answer, sea, ok, (rmse, q2) in methods:
+        gap = sea / sea_star - 1
+        rows.append(od.row("Beyond the thesis", f"{label}: verified SEA", None, sea, 0.01, relative=True,
+                           reference=sea_star, unit="J/kg", kind="self-check", basis=BEYOND_BASIS,
+                           why="within 1 % of the optimum, the criterion of the EGO benchmarks",
+                           note=f"{calls} simulator calls, the answer at call {to_answer}; SEA LOO RMSE {rmse:.3g} J/kg"
+                                + (f"; stopped: {ego.stop.split(': ', 1)[-1]}" if label.startswith("constrained EGO")
+                                   else ""),
+                           if_not_ok=f"{'verified' if ok else 'not verified'} on the simulator, {100 * gap:+.2f} % from "
+                                     "its optimum"))
+        table.append([label, calls, to_answer, sea, f"{100 * gap:+.3f} %", "yes" if ok else "no", rmse, q2])
+    header = ["method", "simulator calls", "answer at call", "verified SEA [J/kg]", "vs. the simulator's optimum",
+              "verified", "SEA LOO RMSE [J/kg]", "SEA Q² (LOO)"]
+    title = (f"Beyond the thesis: three surrogate strategies on the reduced-order simulator (its optimum "
+             f"{sea_star:.2f} J/kg at ({', '.join(f'{1000 * v:.2f}' for v in truth.best.x.values())}) mm)")
+    summary = {"simulator_optimum": {"x": truth.best.x, "SEA": sea_star, "success": truth.success},
+               "kriging": {"evaluations": len(kriging.evaluations), "simulator": kriging.simulator,
+                           "warnings": sorted({str(w.message).split(";")[0] for w in caught}),
+                           "verified": kriging.verified, "x": kriging.best.x,
+                           "fits_final": kriging.rounds[-1]["fits"]},
+               "ego": {"calls": ego.calls, "best_index": ego.best_index, "x": ego.best.x, "SEA": ego.best.f,
+                       "constraints": ego.best.constraints, "success": ego.success, "message": ego.message,
+                       "models": {k: m.fit_summary() for k, m in ego.models.items()}}}
+    return rows, (title, header, table), [p for p in figures if p.name in ("ego_history.png", "kriging_parity_SEA.png")], \
+        summary
+
+
 @od.reproduction("Chapter 3 - surrogate pipeline on the calibrated reduced-order crosstube simulator", order=3.1)
 def reproduce(out_dir: Path, quick: bool = False) -> dict:
     """Calibration, surrogate optimisation with verification/refinement, plots and thesis rows."""
@@ -272,9 +335,10 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
     figures += [p, _force_deflection(sim, res.best.x, out_dir / "force_deflection.png")]
     res.save(out_dir)
 
-    acc = cm.ACCURACY
+    beyond_rows, beyond_table, beyond_figures, beyond = _beyond(cal, sim, res, out_dir)
+    figures += beyond_figures
     rows = [*_calibration_rows(cal), *_fit_rows(fits0, res.round_surfaces[0]),
-            *_optimum_rows(res, sim, x_mm, t33), *_sec_3_9_rows(sim)]
+            *_optimum_rows(res, sim, x_mm, t33), *_sec_3_9_rows(sim), *beyond_rows]
     summary = {
         "calibration": {"rows": cal["rows"], "median_abs_error": cal["median_abs_error"], "theta": cal["theta"],
                         "rms": cal["rms"], "static": cal["static"], "eq_2_18_rms_rel": cal["eq_2_18_rms_rel"],
@@ -297,6 +361,7 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
         "fig_3_3": fig33,
     }
     summary["at_thesis_optimum"] = at_thesis
+    summary["beyond_the_thesis"] = beyond
     summary["optimum_gear_bilinear_at_thesis_optimum"] = sim.bilinear(thesis_x)
     text = (f"Reduced-order simulator calibrated to the thesis FE data (median |error| delta "
             f"{100 * cal['median_abs_error']['delta']:.1f} %, n {100 * cal['median_abs_error']['n']:.1f} %, "
@@ -304,7 +369,10 @@ def reproduce(out_dir: Path, quick: bool = False) -> dict:
             f"{len(res.evaluations)} simulator runs; optimum ({', '.join(f'{v:.2f}' for v in x_mm)}) mm, "
             f"{dist_mm:.2f} mm from the thesis's (37.6, 2.0, 30.0, 2.0); SEA surrogate {sur_opt['SEA']:.1f}, "
             f"simulator {sim_opt['SEA']:.1f} J/kg ({100 * rel_sea:.2f} %), "
-            f"{'feasible' if sim_opt['feasible'] else 'INFEASIBLE'} on the simulator.")
-    return {"rows": rows, "summary": summary, "figures": [str(f) for f in figures], "text": text}
+            f"{'feasible' if sim_opt['feasible'] else 'INFEASIBLE'} on the simulator. Beyond the thesis, kriging "
+            f"models of the same runs and constrained EGO on the same simulator: see the table below "
+            f"(the rows 'Beyond the thesis' are self-checks against the simulator's own optimum).")
+    return {"rows": rows, "summary": summary, "figures": [str(f) for f in figures], "text": text,
+            "tables": [beyond_table]}
 
 

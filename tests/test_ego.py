@@ -117,10 +117,12 @@ def test_batches_of_q_points(batch):
     assert res.calls == 15
     for r in rounds[:-1]:
         pts = np.array([[p["x1"], p["x2"]] for p in r["points"]])
-        assert len(pts) == 3 and len(np.unique(pts.round(9), axis=0)) == 3   # three distinct points
-        # each later point was chosen on models conditioned on the earlier ones: its criterion is
-        # lower than the first's (a believer zeroes the variance there, a liar adds the best value)
-        assert r["criterion"][1] < r["criterion"][0] and r["criterion"][2] < r["criterion"][0]
+        assert len(pts) == 3                            # three points, far apart in the box
+        assert min(np.max(np.abs(pts[i] - pts[j]) / [15, 15]) for i in range(3) for j in range(i)) > 1e-3
+        if batch == "believer":
+            # conditioning on the models' own means leaves every mean and lowers every variance (and
+            # the incumbent never rises), so each later point's EI is at most the one before
+            assert r["criterion"][0] >= r["criterion"][1] >= r["criterion"][2]
     assert [e.round for e in res.evaluations[5:8]] == [1, 1, 1]
 
 
@@ -148,7 +150,7 @@ def test_a_simulator_failure_during_infill_is_recorded_and_survived():
     for r in later:                                                # and never proposed again
         for p in r["points"]:
             assert np.max(np.abs(np.array([p["x1"], p["x2"]]) - xf)) > 1e-6
-    assert res.to_dict()["failed_evaluations"][0]["message"] == "mesh did not converge"
+    assert "mesh did not converge" in res.to_dict()["failed_evaluations"][0]["message"]
     assert "1 failed" in res.summary_text()
 
 

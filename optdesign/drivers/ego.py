@@ -123,14 +123,14 @@ class _Infill:
         self.hi = np.array([spec.variables[k][1] for k in names])
 
     def fit(self, evaluations):
-        from .. import kriging
+        from ..rsm import fit_model
 
         spec = self.spec
         ok = [e for e in evaluations if e.ok]
         X = np.array([[e.x[k] for k in spec.names] for e in ok])
-        wanted = [spec.objective] + list(spec.constraints)
-        return {r: kriging.fit(X, [e.responses[r] for e in ok], names=spec.names, response=r, kernel=self.kernel,
-                               trend=self.trend, seed=self.seed, replicates="average") for r in wanted}
+        return {r: fit_model(X, [e.responses[r] for e in ok], model="kriging", names=spec.names, response=r,
+                             options={"kernel": self.kernel, "trend": self.trend}, seed=self.seed)
+                for r in [spec.objective] + list(spec.constraints)}
 
     def propose(self, round_no, evaluations, phase: str = "global", sigma: float = 0.0) -> dict:
         from .. import kriging
@@ -192,7 +192,14 @@ class _Infill:
                 if self.batch == "liar" and best is not None:
                     believed[spec.objective] = best
                 models_c = {r: m.with_runs(xv[None, :], [believed[r]]) for r, m in models_c.items()}
+                # the believed run is a run: one better than the incumbent (and believed feasible) becomes it,
+                # else EI stays at the believed improvement where the variance is now zero
+                sign = -1.0 if spec.sense == "max" else 1.0
+                if not any(v > 0 for v in spec.violations(believed, self.constraint_tolerance).values()) and \
+                        (best is None or sign * believed[spec.objective] < sign * best):
+                    best = float(believed[spec.objective])
         first = predictions[0] if predictions else {}
+        best = None if inc is None else evaluations[inc].responses[spec.objective]
         return {"round": round_no, "phase": phase, "sigma": sigma, "fit_runs": len(ok), "points": points, "criterion": criterion,
                 "predictions": predictions, "incumbent": best, "incumbent_index": inc, "scale": scale,
                 "max_ei": math.exp(first["log_ei"] + first["log_pof"]) if first and best is not None else None,

@@ -178,7 +178,7 @@ class _Infill:
             near = np.array([[ok[i].x[k] for k in spec.names] for i in order[:3]])
             near = near + 1e-3 * span * rng.standard_normal(near.shape)
             x0 = np.clip(np.vstack([near, top]), lo, hi)
-            ms = multistart(prob, starts=list(x0), history=False, progress=False, options=CONVEXIFY)
+            ms = multistart(prob, starts=list(x0), method="sqp", history=False, progress=False, options=CONVEXIFY)
             x = {k: float(v) for k, v in ms.best.x.items()}
             xv = np.array([x[k] for k in spec.names])
             if np.min(np.max(np.abs(known - xv) / span, axis=1)) <= SAME_POINT:

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..compiled import FEAS_TOL
 from ..history import History
 from .base import ResultContract, jsonable, value_line, write_json
 
@@ -26,9 +25,19 @@ class Result(ResultContract):
     max_violation : float
         Largest constraint or bound violation, in the constraint's own units.
     feasible : bool
-        Whether every constraint holds within the (scaled) tolerance.
+        Whether every constraint side holds within its allowance
+        ``atol + rtol * max(1, |limit|)`` (user units; defaults 1e-6, 1e-6).
     success : bool
-        The solver converged *and* the answer is feasible.
+        The answer is feasible (every constraint side within its allowance, see
+        :func:`optdesign.compiled.allowance`) *and* certified a local optimum: the first-order
+        (KKT) check passed and it is no saddle point (:mod:`optdesign.certificate`).
+    status, message : str
+        The solver's own status; what happened in words (why it is no success, when it is not).
+    nit, nfev : int
+        Iterations and function evaluations; -1 when the start was solved in a batch (a mapped
+        solver does not report them per start).
+    method : str
+        The method that produced the answer (for ``auto``, e.g. ``"auto (sqp)"``).
     """
 
     x: dict
@@ -68,7 +77,11 @@ class Result(ResultContract):
 
     def payload(self) -> dict:
         """The fixed fields as stored in a study (values as they are: NaN and inf kept, no history)."""
-        return {f.name: getattr(self, f.name) for f in fields(Result) if f.name != "history"}
+        # the instance dict of a plain dataclass holds its fields: dataclasses.fields() and a getattr
+        # per field made this a third of the cost of a stored start's record
+        out = self.__dict__.copy()
+        out.pop("history", None)
+        return out
 
     @classmethod
     def from_dict(cls, data: dict) -> "Result":
@@ -95,8 +108,10 @@ class Result(ResultContract):
 
     def summary_text(self) -> str:
         """A few human lines: status, objective, variables, constraints."""
-        state = "converged" if self.success else ("FEASIBLE, solver did not converge" if self.feasible else "INFEASIBLE")
-        lines = [f"{self.problem} [{self.method}]: {state} in {self.nit} iterations, {1e3 * self.wall_time:.1f} ms"]
+        state = "converged" if self.success else ("FEASIBLE, not certified" if self.feasible else
+                                                  "INFEASIBLE" if np.isfinite(self.f) else "NOT FINITE")
+        its = f"in {self.nit} iterations" if self.nit >= 0 else "in a batch"
+        lines = [f"{self.problem} [{self.method}]: {state} {its}, {1e3 * self.wall_time:.1f} ms"]
         lines.append(value_line("objectives", self.objectives))
         lines.append(value_line("x", self.x))
         if self.constraints:
@@ -114,34 +129,95 @@ class Result(ResultContract):
 
 
 def result_from_raw(cp, raw, pvec, method: str, objective: int = 0, x0=None) -> Result:
-    """A :class:`Result` from a raw solve (:class:`~optdesign.compiled.RawSolve`): evaluated in user
-    units, feasibility judged per constraint, the most violated one named in the message."""
-    ev = cp.evaluate(raw.x, pvec=pvec)
-    g = np.array(list(ev["constraints"].values()), float)
-    viol_g = cp.violation(g) if g.size else np.zeros(0)
-    viol_x = np.maximum(np.maximum(cp.lower - raw.x, raw.x - cp.upper), 0.0)
-    scaled = float(cp.scaled_violation(g, raw.x)[0]) if g.size or cp.nx else 0.0
-    feasible = bool(scaled <= FEAS_TOL) and all(np.isfinite(list(ev["objectives"].values())))
-    max_violation = float(max(viol_g.max(initial=0.0), viol_x.max(initial=0.0)))
-    message = raw.status
-    if not feasible:
+    """A :class:`Result` from a raw solve (:class:`~optdesign.compiled.RawSolve`): the user's own
+    expressions at ``x``, feasibility judged per constraint side (:func:`~optdesign.compiled.allowance`),
+    success only for a feasible answer the certificate passed; the message says what failed."""
+    if raw.values is None:
+        ev = cp.evaluate(raw.x, pvec=pvec)
+        f = np.array(list(ev["objectives"].values()), float)
+        g = np.array(list(ev["constraints"].values()), float)
+        y = np.array(list(ev["outputs"].values()), float)
+        ratio = float(cp.violation_ratio(g, raw.x)[0]) if g.size or cp.nx else 0.0
+    else:
+        f, g, y = (np.asarray(v, float) for v in raw.values)
+        ratio = raw.ratio
+    return result_from_values(cp, raw, f, g, y, ratio, pvec, method, objective, x0)
+
+
+def result_from_values(cp, raw, f, g, y, ratio, pvec, method, objective=0, x0=None) -> Result:
+    """:func:`result_from_raw` with the user's values at ``raw.x`` already evaluated."""
+    x0 = None if x0 is None else [cp.x_vector(x0)]
+    return results_from_arrays(cp, [raw], np.atleast_2d(f), np.atleast_2d(g).reshape(1, -1),
+                               np.atleast_2d(y).reshape(1, -1), np.atleast_1d(ratio), pvec, method, objective, x0)[0]
+
+
+def results_from_raws(cp, raws, pvec, method: str, objective: int = 0, X0=None) -> list[Result]:
+    """:func:`result_from_raw` for a block of raw solves whose values were evaluated together
+    (:meth:`~optdesign.compiled.CompiledProblem.solve_block`), with the numbers done as arrays."""
+    n = len(raws)
+    f = np.array([r.values[0] for r in raws], float).reshape(n, -1)
+    g = np.array([r.values[1] for r in raws], float).reshape(n, -1)
+    y = np.array([r.values[2] for r in raws], float).reshape(n, -1)
+    ratio = np.array([r.ratio for r in raws], float)
+    return results_from_arrays(cp, raws, f, g, y, ratio, pvec, method, objective, X0)
+
+
+def results_from_arrays(cp, raws, F, G, Y, ratio, pvec, method, objective=0, X0=None) -> list[Result]:
+    n = len(raws)
+    X = np.array([r.x for r in raws], float).reshape(n, cp.nx)
+    feasible = (ratio <= 1.0) & np.all(np.isfinite(F), axis=1)
+    viol_g = cp.violation(G) if G.shape[1] else np.zeros((n, 0))
+    viol_x = np.maximum(np.maximum(cp.lower - X, X - cp.upper), 0.0)
+    max_violation = np.maximum(viol_g.max(axis=1, initial=0.0), viol_x.max(axis=1, initial=0.0))
+    certified = np.array([r.certified for r in raws], bool)
+    success = certified & feasible
+    params = cp.params_dict(pvec)
+    xs, fs, gs, ys = X.tolist(), F.tolist(), G.tolist(), Y.tolist()
+    x0s = None if X0 is None else np.asarray(X0, float).reshape(n, cp.nx).tolist()
+    vn, on, cn, yn = cp.variable_names, cp.objective_names, cp.constraint_names, cp.output_names
+    out = []
+    for i, raw in enumerate(raws):
+        ok = bool(success[i])
+        message = raw.status if ok else failure_message(cp, raw, F[i], G[i], viol_g[i], viol_x[i], bool(feasible[i]))
+        if ok and raw.curvature == "degenerate":
+            message += ("; degenerate: a first-order point whose second-order conditions do not decide (a flat "
+                        "optimum, or a stall where the gradient vanishes; method 'auto' tries IPOPT and SLSQP there)")
+        out.append(Result(
+            x=dict(zip(vn, xs[i])), f=fs[i][objective] if on else float("nan"), objectives=dict(zip(on, fs[i])),
+            constraints=dict(zip(cn, gs[i])), outputs=dict(zip(yn, ys[i])), max_violation=float(max_violation[i]),
+            feasible=bool(feasible[i]), success=ok, status=raw.status, message=message, nit=raw.nit, nfev=raw.nfev,
+            history=History(raw.history), wall_time=raw.wall_time, params=dict(params), method=method,
+            problem=cp.name, x0=None if x0s is None else dict(zip(vn, x0s[i]))))
+    return out
+
+
+def failure_message(cp, raw, f, g, viol_g, viol_x, feasible) -> str:
+    """Why an answer is no success: the most violated constraint, a non-finite objective, or the
+    certificate that failed; then the solver's status and what it printed."""
+    from ..compiled import KKT_TOL
+
+    if not np.all(np.isfinite(f)):
+        why = "the objective is not finite at the answer"
+    elif not feasible:
         if viol_g.size and (viol_g / cp.gscale).max() >= (viol_x / cp.span).max(initial=0.0):
             k = int(np.argmax(viol_g / cp.gscale))
-            message = (f"infeasible: constraint {cp.constraint_names[k]!r} violated by {viol_g[k]:.4g} "
-                       f"(value {g[k]:.6g}, limits [{cp.lbg[k]:g}, {cp.ubg[k]:g}]); solver: {raw.status}")
+            why = (f"infeasible: constraint {cp.constraint_names[k]!r} violated by {viol_g[k]:.4g} "
+                   f"(value {g[k]:.6g}, limits [{cp.lbg[k]:g}, {cp.ubg[k]:g}])")
         else:
             k = int(np.argmax(viol_x / cp.span))
-            message = f"infeasible: variable {cp.variable_names[k]!r} outside its bounds; solver: {raw.status}"
-    objectives = ev["objectives"]
-    name = cp.objective_names[objective] if cp.objective_names else None
-    return Result(
-        x=cp.as_dict(cp.variable_names, raw.x), f=float(objectives[name]) if name else float("nan"),
-        objectives=objectives, constraints=ev["constraints"], outputs=ev["outputs"],
-        max_violation=max_violation, feasible=feasible, success=bool(raw.solver_success and feasible),
-        status=raw.status, message=message, nit=raw.nit, nfev=raw.nfev,
-        history=History(raw.history), wall_time=raw.wall_time, params=cp.params_dict(pvec), method=method,
-        problem=cp.name, x0=None if x0 is None else cp.as_dict(cp.variable_names, cp.x_vector(x0)),
-    )
+            why = f"infeasible: variable {cp.variable_names[k]!r} outside its bounds"
+    elif raw.curvature == "saddle point":
+        why = "not a minimum: a saddle point (a feasible direction of negative curvature)"
+    elif np.isfinite(raw.kkt):
+        why = f"not certified: first-order (KKT) residual {raw.kkt:.3g}, relative, above {KKT_TOL:g}"
+    else:
+        why = "not certified as a local optimum"
+    text = f"{why}; solver: {raw.status}"
+    if raw.output:
+        lines = [line for line in raw.output.splitlines() if line.strip()]
+        first = " ".join(lines[0].split())[:160]
+        text += f"; solver output: {first}" + (f" (+{len(lines) - 1} more lines)" if len(lines) > 1 else "")
+    return text
 
 
 def failed_result(cp, x0, message: str, method: str, pvec) -> Result:

@@ -9,7 +9,9 @@ Compile once, solve many times. Everything a driver needs is here:
   The NLP is the *smooth form* of the declaration (:mod:`optdesign.reformulation`): a
   constraint ``fmax(a, b) <= c`` becomes the rows ``a <= c`` and ``b <= c``, an objective
   ``minimize fmax(a, b)`` an epigraph variable ``t`` with ``a <= t``, ``b <= t``; whatever cannot
-  be made smooth is named once in a :class:`~optdesign.errors.NonSmoothWarning`. Results,
+  be made smooth is named once in a :class:`~optdesign.errors.NonSmoothWarning` (unless the
+  problem's ``metadata["smooth_by_construction"]`` says why its switches join smoothly, as kriging
+  surrogates do). Results,
   histories and feasibility are always evaluated on the user's own expressions;
 * cached ``nlpsol`` objects per (method, objective, epsilon-rows, history), called one start at
   a time (:meth:`CompiledProblem.solve_nlp`) or a block of starts per call
@@ -407,7 +409,9 @@ class CompiledProblem:
         for what, expr in rough:
             for op, sub in nonsmooth_parts(expr, limit=1):
                 self.nonsmooth.append((what, op, sub))
-        if self.nonsmooth and problem.kind != "root":
+        # a problem built from pieces that join smoothly (a kriging model's Matern |d|, the EGO
+        # criterion's tail switch) says so in metadata["smooth_by_construction"]: no warning
+        if self.nonsmooth and problem.kind != "root" and not problem.metadata.get("smooth_by_construction"):
             message = self._nonsmooth_message()
             if message not in _WARNED:  # once per process, however often the problem is built
                 _WARNED.add(message)

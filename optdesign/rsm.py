@@ -766,6 +766,9 @@ def surrogate_problem(name: str, variables, surfaces: dict, objectives, constrai
         s.subject_to(bounded(lo, surfaces[n].expression(xs), hi), name=clean(n))
     for n, unit in outputs:
         s.output(clean(n), surfaces[n].expression(xs), unit=unit)
+    if any(getattr(m, "interpolates", False) for m in surfaces.values()):
+        from .kriging import SMOOTH_BY_CONSTRUCTION
+        s.metadata["smooth_by_construction"] = SMOOTH_BY_CONSTRUCTION
     return s
 
 

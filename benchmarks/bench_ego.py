@@ -1,7 +1,7 @@
 """Constrained EGO: optdesign's ``od.ego`` against SMT's ``EGO`` and egobox's ``Egor``, side by side.
 
-    python benchmarks/bench_ego.py [--quick] [--problems branin,...] [--seeds N] [--tools ours,egobox,smt]
-                                   [--json FILE]
+    python benchmarks/bench_ego.py [--quick] [--problems branin,...] [--seeds N] [--smt-seeds N]
+                                   [--tools ours,egobox,smt] [--cache FILE.jsonl] [--json FILE]
 
 Problems (published optima): Branin (f* = 0.397887) and Hartmann-6 (f* = -3.32237), Surjanovic &
 Bingham's Virtual Library; Gramacy et al.'s (2016) constrained toy problem (f* = 0.5998) and
@@ -29,7 +29,13 @@ Measured per seed, the same way for every tool from the sequence of calls it mad
   on the same problem (seed 100, two rounds): imports done, first-call costs paid; "cold" is that
   first run.
 
-Medians over the seeds. The issue's targets: optdesign's median calls to 1 % <= the better of
+Medians over the seeds. SMT's EGO spends seconds per round (its EI multistart and its
+hyperparameter restarts), so ``smt_seeds`` may give it fewer seeds than the others (the notes say
+how many). ``cache``: a JSON-lines file that keeps every finished (problem, tool, seed) run and
+is read back instead of running it again, so that a long comparison can be cut, resumed, or
+run as several processes (one per tool) and then reported with ``benchmarks/run.py``.
+
+The issue's targets: optdesign's median calls to 1 % <= the better of
 SMT's and egobox's, and its median time per round <= SMT's.
 """
 from __future__ import annotations
@@ -146,23 +152,51 @@ def _best(pb, F, G):
     return float(F[ok].min()) if ok.any() else math.nan
 
 
-def measure(problem: str, seeds, tools=TOOLS, log=print) -> dict:
+class Cache:
+    """Finished runs keyed by (problem, tool, seed) in a JSON-lines file (None: no file)."""
+
+    def __init__(self, path=None):
+        self.path, self.runs = (Path(path) if path else None), {}
+        if self.path and self.path.exists():
+            for line in self.path.read_text().splitlines():
+                if line.strip():
+                    r = json.loads(line)
+                    self.runs[(r["problem"], r["tool"], r["seed"])] = r["run"]
+
+    def get(self, problem, tool, seed, compute):
+        key = (problem, tool, seed)
+        if key not in self.runs:
+            self.runs[key] = compute()
+            if self.path:
+                with self.path.open("a") as fh:
+                    fh.write(json.dumps({"problem": problem, "tool": tool, "seed": seed, "run": self.runs[key]},
+                                        default=float) + "\n")
+        return self.runs[key]
+
+
+def measure(problem: str, seeds, tools=TOOLS, log=print, seeds_for: dict | None = None, cache=None) -> dict:
+    """Every tool's runs on one problem: medians, per-seed figures, cold and warm time per round.
+
+    ``seeds_for``: a tool's own seeds where it gets fewer than ``seeds``."""
     pb = Problem(problem)
+    cache = cache if isinstance(cache, Cache) else Cache(cache)
     out = {"problem": problem, "fstar": pb.fstar, "budget": pb.budget, "initial": pb.initial, "seeds": list(seeds),
            "tools": {}}
     for tool in tools:
-        cold = _one(tool, pb, 100, pb.initial + 2)           # warm-up: imports, first calls
-        if cold is None:
+        if tool == "smt" and len(pb.limits):
             out["tools"][tool] = {"skipped": "SMT's EGO has no constraint handling"}
             continue
+        # the warm-up (imports, first calls) is the cold figure; then the seeds, warm
+        cold = cache.get(problem, tool, "cold", lambda: _one(tool, pb, 100, pb.initial + 2))
         runs = []
-        for seed in seeds:
-            runs.append(_one(tool, pb, seed, pb.budget))
+        tool_seeds = list((seeds_for or {}).get(tool, seeds))
+        for seed in tool_seeds:
+            runs.append(cache.get(problem, tool, seed, lambda: _one(tool, pb, seed, pb.budget)))
             log(f"  {problem} {tool} seed {seed}: calls to 1 % {runs[-1]['calls_to_1pct']:g}, "
                 f"{1e3 * runs[-1]['s_per_round']:.0f} ms/round")
         calls = [r["calls_to_1pct"] for r in runs]
         out["tools"][tool] = {
-            "median_calls_to_1pct": float(np.median(calls)), "calls_to_1pct": calls,
+            "seeds": tool_seeds, "median_calls_to_1pct": float(np.median(calls)), "calls_to_1pct": calls,
             "reached": int(sum(math.isfinite(c) for c in calls)),
             "median_ms_per_round": 1e3 * float(np.median([r["s_per_round"] for r in runs])),
             "cold_ms_per_round": 1e3 * cold["s_per_round"],
@@ -188,27 +222,40 @@ def _entries(m: dict) -> list[dict]:
             "tools": t, "budget": m["budget"], "initial": m["initial"], "seeds": m["seeds"],
             "notes": (f"median over {len(m['seeds'])} seeds of simulator calls until a feasible call within 1 % of "
                       f"f* = {m['fstar']:g} (initial {m['initial']}, budget {m['budget']}); peer = the better of "
-                      + ", ".join(f"{k} {v['median_calls_to_1pct']:g} ({v['reached']}/{len(m['seeds'])} reached)"
+                      + ", ".join(f"{k} {v['median_calls_to_1pct']:g} ({v['reached']}/{len(v['seeds'])} seeds reached)"
                                   for k, v in peers.items())
-                      + f"; optdesign reached {ours['reached']}/{len(m['seeds'])}; ratio = peer / optdesign")})
+                      + f"; optdesign reached {ours['reached']}/{len(ours['seeds'])}; ratio = peer / optdesign")})
     smt = t.get("smt", {})
     if ours and "median_ms_per_round" in smt:
         rows.append({
             "name": f"ego_{name}_time_per_round", "ours": ours["median_ms_per_round"],
             "baseline": smt["median_ms_per_round"], "ratio": smt["median_ms_per_round"] / ours["median_ms_per_round"],
-            "unit": "ms/round", "target": 1.0,
-            "notes": (f"warm median wall time per infill round (cold: optdesign {ours['cold_ms_per_round']:.0f}, SMT "
-                      f"{smt['cold_ms_per_round']:.0f} ms); egobox (Rust) {t['egobox']['median_ms_per_round']:.0f} ms "
-                      "warm; ratio = SMT / optdesign")})
+            "ratio_cold": smt["cold_ms_per_round"] / ours["cold_ms_per_round"], "unit": "ms/round", "target": 1.0,
+            "notes": (f"median wall time per infill round, warm (optdesign over {len(ours['seeds'])} seeds, SMT over "
+                      f"{len(smt['seeds'])}); cold, the first two rounds: optdesign {ours['cold_ms_per_round']:.0f}, "
+                      f"SMT {smt['cold_ms_per_round']:.0f} ms"
+                      + (f"; egobox (Rust) {t['egobox']['median_ms_per_round']:.0f} ms warm" if "egobox" in t and
+                         "median_ms_per_round" in t["egobox"] else "") + "; ratio = SMT / optdesign")})
     return rows
 
 
-def run(quick: bool = False, problems=None, seeds: int | None = None, tools=TOOLS, log=print) -> list[dict]:
+def run(quick: bool = False, problems=None, seeds: int | None = None, tools=TOOLS, log=print,
+        smt_seeds: int | None = None, cache=None) -> list[dict]:
+    """Rows of ``benchmarks/run.py``: per problem, calls to 1 % and (unconstrained) time per round.
+
+    ``seeds``: 10 (3 with ``quick``); ``smt_seeds``: SMT's EGO's own count (default the same);
+    ``cache``: a JSON-lines file of finished runs (see the module docstring)."""
     problems = problems or (["branin", "gramacy"] if quick else list(PROBLEMS))
+    if isinstance(problems, str):
+        problems = problems.split(",")
+    if isinstance(tools, str):
+        tools = tuple(tools.split(","))
     n = seeds if seeds is not None else (3 if quick else 10)
+    seeds_for = {"smt": range(min(n, smt_seeds))} if smt_seeds is not None else None
+    cache = Cache(cache)
     rows = []
     for problem in problems:
-        rows += _entries(measure(problem, range(n), tools, log))
+        rows += _entries(measure(problem, range(n), tools, log, seeds_for, cache))
     return rows
 
 
@@ -217,11 +264,14 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--problems", help=f"comma-separated, from {', '.join(PROBLEMS)}")
     ap.add_argument("--seeds", type=int)
+    ap.add_argument("--smt-seeds", type=int, help="SMT's EGO's own number of seeds (default: --seeds)")
     ap.add_argument("--tools", default=",".join(TOOLS))
+    ap.add_argument("--cache", metavar="FILE.jsonl", help="keep finished runs here and reuse them")
     ap.add_argument("--json", metavar="FILE")
     args = ap.parse_args(argv)
     rows = run(args.quick, args.problems.split(",") if args.problems else None, args.seeds,
-               tuple(args.tools.split(",")), log=lambda s: print(s, flush=True))
+               tuple(args.tools.split(",")), log=lambda s: print(s, flush=True), smt_seeds=args.smt_seeds,
+               cache=args.cache)
     for r in rows:
         print(f"{r['name']}: optdesign {r['ours']:g} {r['unit']}, peer {r['baseline']:g}, ratio {r['ratio']:.2f}")
     if args.json:

@@ -1,6 +1,7 @@
 """Run every benchmark side by side with its peer and report ratios.
 
-    python benchmarks/run.py [--quick] [--json FILE] [--readme README.md]
+    python benchmarks/run.py [--quick] [--only bench_x ...] [--arg KEY=VALUE ...] [--json FILE]
+                             [--readme README.md]
 
 Each ``benchmarks/bench_*.py`` module exposes ``run(quick=False) -> dict`` (or a list of them)
 with at least ``ours``, ``baseline``, ``ratio`` (the warm figure: how many times faster, or
@@ -8,7 +9,10 @@ better, optdesign is), ``unit`` and ``notes``, and optionally ``name``, ``target
 the warm ratio), ``ratio_cold`` and ``target_cold`` (the same from a fresh process: build,
 compile and worker start included), ``ratio_spread`` ([min, max] over the repeats) and
 ``target_max`` (a ceiling, for a ratio that is a cost fraction). ``--readme`` rewrites the
-Performance table between its markers in the README.
+Performance table between its markers in the README. With ``--only``, the selected benchmarks'
+entries replace theirs in an existing ``--json`` report and the others are kept (each entry
+carries its own date and machine load). ``--arg KEY=VALUE`` is passed to the selected modules'
+``run`` as a keyword (the value read as JSON where it parses, else as a string).
 """
 from __future__ import annotations
 
@@ -39,7 +43,7 @@ def machine() -> str:
     return f"{os.cpu_count()} cores, {cpu}, Python {platform.python_version()}"
 
 
-def run_all(quick: bool = False, only: list[str] | None = None) -> dict:
+def run_all(quick: bool = False, only: list[str] | None = None, kwargs: dict | None = None) -> dict:
     entries = {}
     load = [os.getloadavg()[0]]  # the machine's 1-minute load before and after: other work on it
     for path in sorted(HERE.glob("bench_*.py")):
@@ -49,7 +53,7 @@ def run_all(quick: bool = False, only: list[str] | None = None) -> dict:
         module = importlib.import_module(f"benchmarks.{name}")
         t0 = time.perf_counter()
         try:
-            result = module.run(quick=quick)
+            result = module.run(quick=quick, **(kwargs or {}))
         except ImportError as exc:  # an optional peer (pymoo, dask) is missing
             result = {"skipped": f"{type(exc).__name__}: {exc}"}
         results = result if isinstance(result, list) else [result]
@@ -99,8 +103,15 @@ def table(report: dict) -> str:
             continue
         lines.append(f"| {name} | {r['ours']:.4g} {r.get('unit', '')} | {r['baseline']:.4g} {r.get('unit', '')} | "
                      f"{_ratio(r['ratio'], r.get('ratio_spread'))} | {_ratio(r.get('ratio_cold'))} | {_target(r)} | "
-                     f"{r.get('notes', '')} |")
+                     f"{r.get('notes', '')}{_own_run(report, r)} |")
     return "\n".join(lines)
+
+
+def _own_run(report: dict, r: dict) -> str:
+    """Where an entry was measured in a later partial run (``--only``): its date and machine load."""
+    if not r.get("load") or r.get("load") == report.get("load"):
+        return ""
+    return f" (measured separately, {r.get('date', '')}, load average {r['load'][0]:.1f} before, {r['load'][1]:.1f} after)"
 
 
 def update_readme(readme: Path, report: dict) -> None:
@@ -119,8 +130,25 @@ def main(argv=None) -> int:
     ap.add_argument("--json", metavar="FILE", help="write the report as JSON")
     ap.add_argument("--readme", metavar="README", help="rewrite the README's Performance table")
     ap.add_argument("--only", nargs="*", help="benchmark module names (bench_...)")
+    ap.add_argument("--arg", action="append", default=[], metavar="KEY=VALUE",
+                    help="a keyword of the selected modules' run() (e.g. seeds=5)")
     args = ap.parse_args(argv)
-    report = run_all(quick=args.quick, only=args.only)
+    kwargs = {}
+    for item in args.arg:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            ap.error(f"--arg takes KEY=VALUE, got {item!r}")
+        try:
+            kwargs[key] = json.loads(value)
+        except json.JSONDecodeError:
+            kwargs[key] = value
+    report = run_all(quick=args.quick, only=args.only, kwargs=kwargs)
+    if args.only and args.json and Path(args.json).exists():  # a partial run updates the full report
+        full = json.loads(Path(args.json).read_text())
+        for entry in report["benchmarks"].values():
+            entry["date"], entry["load"] = report["date"], report["load"]
+        full["benchmarks"].update(report["benchmarks"])
+        report = full
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
     if args.readme:

@@ -174,10 +174,12 @@ class Cache:
         return self.runs[key]
 
 
-def measure(problem: str, seeds, tools=TOOLS, log=print, seeds_for: dict | None = None, cache=None) -> dict:
+def measure(problem: str, seeds, tools=TOOLS, log=print, seeds_for: dict | None = None, cache=None,
+            cached_only: bool = False) -> dict:
     """Every tool's runs on one problem: medians, per-seed figures, cold and warm time per round.
 
-    ``seeds_for``: a tool's own seeds where it gets fewer than ``seeds``."""
+    ``seeds_for``: a tool's own seeds where it gets fewer than ``seeds``; ``cached_only``: report
+    the runs the cache holds (of those seeds) and run nothing (a tool without any is left out)."""
     pb = Problem(problem)
     cache = cache if isinstance(cache, Cache) else Cache(cache)
     out = {"problem": problem, "fstar": pb.fstar, "budget": pb.budget, "initial": pb.initial, "seeds": list(seeds),
@@ -186,10 +188,14 @@ def measure(problem: str, seeds, tools=TOOLS, log=print, seeds_for: dict | None 
         if tool == "smt" and len(pb.limits):
             out["tools"][tool] = {"skipped": "SMT's EGO has no constraint handling"}
             continue
+        tool_seeds = list((seeds_for or {}).get(tool, seeds))
+        if cached_only:
+            tool_seeds = [s for s in tool_seeds if (problem, tool, s) in cache.runs]
+            if not tool_seeds or (problem, tool, "cold") not in cache.runs:
+                continue
         # the warm-up (imports, first calls) is the cold figure; then the seeds, warm
         cold = cache.get(problem, tool, "cold", lambda: _one(tool, pb, 100, pb.initial + 2))
         runs = []
-        tool_seeds = list((seeds_for or {}).get(tool, seeds))
         for seed in tool_seeds:
             runs.append(cache.get(problem, tool, seed, lambda: _one(tool, pb, seed, pb.budget)))
             log(f"  {problem} {tool} seed {seed}: calls to 1 % {runs[-1]['calls_to_1pct']:g}, "
@@ -220,11 +226,11 @@ def _entries(m: dict) -> list[dict]:
             "name": f"ego_{name}_calls_to_1pct", "ours": mine, "baseline": base,
             "ratio": base / mine if math.isfinite(mine) and mine > 0 else 0.0, "unit": "calls", "target": 1.0,
             "tools": t, "budget": m["budget"], "initial": m["initial"], "seeds": m["seeds"],
-            "notes": (f"median over {len(m['seeds'])} seeds of simulator calls until a feasible call within 1 % of "
+            "notes": (f"median over seeds of simulator calls until a feasible call within 1 % of "
                       f"f* = {m['fstar']:g} (initial {m['initial']}, budget {m['budget']}); peer = the better of "
-                      + ", ".join(f"{k} {v['median_calls_to_1pct']:g} ({v['reached']}/{len(v['seeds'])} seeds reached)"
+                      + ", ".join(f"{k} {v['median_calls_to_1pct']:g} ({v['reached']} of {len(v['seeds'])} seeds reached)"
                                   for k, v in peers.items())
-                      + f"; optdesign reached {ours['reached']}/{len(ours['seeds'])}; ratio = peer / optdesign")})
+                      + f"; optdesign reached in {ours['reached']} of {len(ours['seeds'])} seeds; ratio = peer / optdesign")})
     smt = t.get("smt", {})
     if ours and "median_ms_per_round" in smt:
         rows.append({
@@ -240,11 +246,12 @@ def _entries(m: dict) -> list[dict]:
 
 
 def run(quick: bool = False, problems=None, seeds: int | None = None, tools=TOOLS, log=print,
-        smt_seeds: int | None = None, cache=None) -> list[dict]:
+        smt_seeds: int | None = None, cache=None, cached_only: bool = False) -> list[dict]:
     """Rows of ``benchmarks/run.py``: per problem, calls to 1 % and (unconstrained) time per round.
 
     ``seeds``: 10 (3 with ``quick``); ``smt_seeds``: SMT's EGO's own count (default the same);
-    ``cache``: a JSON-lines file of finished runs (see the module docstring)."""
+    ``cache``: a JSON-lines file of finished runs (see the module docstring); ``cached_only``: report
+    what the cache holds and run nothing (every tool's seed count is in the notes)."""
     problems = problems or (["branin", "gramacy"] if quick else list(PROBLEMS))
     if isinstance(problems, str):
         problems = problems.split(",")
@@ -252,10 +259,10 @@ def run(quick: bool = False, problems=None, seeds: int | None = None, tools=TOOL
         tools = tuple(tools.split(","))
     n = seeds if seeds is not None else (3 if quick else 10)
     seeds_for = {"smt": range(min(n, smt_seeds))} if smt_seeds is not None else None
-    cache = Cache(cache)
+    cache = cache if isinstance(cache, Cache) else Cache(cache)
     rows = []
     for problem in problems:
-        rows += _entries(measure(problem, range(n), tools, log, seeds_for, cache))
+        rows += _entries(measure(problem, range(n), tools, log, seeds_for, cache, cached_only))
     return rows
 
 

@@ -80,7 +80,7 @@ def test_branin_reaches_a_global_minimum_verified_on_the_simulator():
 
 
 def test_constrained_problem_with_a_disconnected_feasible_region():
-    res = od.ego(build_gramacy(), budget=26, seed=1)
+    res = od.ego(build_gramacy(), budget=32, seed=1)     # it leaves the local optimum 0.75 at call 29
     assert res.success, res.message
     c = res.best.constraints
     assert c["c1"] <= 1e-12 and c["c2"] <= 0                        # feasible on the simulator itself

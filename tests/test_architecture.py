@@ -13,7 +13,8 @@ import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "optdesign"
-DRIVERS_LINES_BEFORE = 3643
+DRIVERS_LINES_BEFORE = 3643  # of the drivers below, before the run loop and the result contract took their shares
+DRIVERS_BEFORE = ("genetic", "local", "multistart", "pareto", "roots", "surrogate", "sweep")
 
 
 def module_name(path: Path) -> str:
@@ -134,5 +135,11 @@ def test_no_module_reads_an_underscore_attribute_of_another_object():
 
 
 def test_drivers_hold_algorithms_only():
-    lines = sum(len(p.read_text().splitlines()) for p in (PACKAGE / "drivers").glob("*.py"))
-    assert lines <= 0.75 * DRIVERS_LINES_BEFORE, f"drivers/ has {lines} lines"
+    lines = sum(len((PACKAGE / "drivers" / f"{name}.py").read_text().splitlines()) for name in DRIVERS_BEFORE)
+    assert lines <= 0.75 * DRIVERS_LINES_BEFORE, f"the drivers {', '.join(DRIVERS_BEFORE)} have {lines} lines"
+    # a driver added since holds its algorithm too: no result class, no plotting, no store of its own
+    for path in (PACKAGE / "drivers").glob("*.py"):
+        text = path.read_text()
+        assert "matplotlib" not in text and "sqlite3" not in text, path.name
+        assert not any(isinstance(n, ast.ClassDef) and n.name.endswith("Result") for n in ast.walk(ast.parse(text))), \
+            path.name

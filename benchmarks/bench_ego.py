@@ -191,7 +191,10 @@ def measure(problem: str, seeds, tools=TOOLS, log=print, seeds_for: dict | None 
         tool_seeds = list((seeds_for or {}).get(tool, seeds))
         if cached_only:
             tool_seeds = [s for s in tool_seeds if (problem, tool, s) in cache.runs]
-            if not tool_seeds or (problem, tool, "cold") not in cache.runs:
+            if (problem, tool, "cold") not in cache.runs:
+                continue
+            if not tool_seeds:  # the first rounds only: a cold time per round, no calls to 1 %
+                out["tools"][tool] = {"seeds": [], "cold_ms_per_round": 1e3 * cache.runs[(problem, tool, "cold")]["s_per_round"]}
                 continue
         # the warm-up (imports, first calls) is the cold figure; then the seeds, warm
         cold = cache.get(problem, tool, "cold", lambda: _one(tool, pb, 100, pb.initial + 2))
@@ -232,6 +235,13 @@ def _entries(m: dict) -> list[dict]:
                                   for k, v in peers.items())
                       + f"; optdesign reached in {ours['reached']} of {len(ours['seeds'])} seeds; ratio = peer / optdesign")})
     smt = t.get("smt", {})
+    if ours and "median_ms_per_round" not in smt and "cold_ms_per_round" in smt:
+        rows.append({
+            "name": f"ego_{name}_time_per_round", "ours": ours["cold_ms_per_round"], "baseline": smt["cold_ms_per_round"],
+            "ratio": smt["cold_ms_per_round"] / ours["cold_ms_per_round"], "unit": "ms/round (cold)", "target": 1.0,
+            "notes": (f"wall time per infill round of the first two rounds in a fresh run (cold) only: SMT's EGO did "
+                      f"not finish a whole seed in the time given (optdesign warm median over {len(ours['seeds'])} "
+                      f"seeds {ours['median_ms_per_round']:.0f} ms); ratio = SMT / optdesign")})
     if ours and "median_ms_per_round" in smt:
         rows.append({
             "name": f"ego_{name}_time_per_round", "ours": ours["median_ms_per_round"],

@@ -1,7 +1,7 @@
 """Run every benchmark side by side with its peer and report ratios.
 
-    python benchmarks/run.py [--quick] [--only bench_x ...] [--arg KEY=VALUE ...] [--json FILE]
-                             [--readme README.md]
+    python benchmarks/run.py [--quick] [--json FILE] [--readme README.md] [--only bench_x ...] [--merge]
+                             [--arg KEY=VALUE ...]
 
 Each ``benchmarks/bench_*.py`` module exposes ``run(quick=False) -> dict`` (or a list of them)
 with at least ``ours``, ``baseline``, ``ratio`` (the warm figure: how many times faster, or
@@ -9,10 +9,11 @@ better, optdesign is), ``unit`` and ``notes``, and optionally ``name``, ``target
 the warm ratio), ``ratio_cold`` and ``target_cold`` (the same from a fresh process: build,
 compile and worker start included), ``ratio_spread`` ([min, max] over the repeats) and
 ``target_max`` (a ceiling, for a ratio that is a cost fraction). ``--readme`` rewrites the
-Performance table between its markers in the README. With ``--only``, the selected benchmarks'
-entries replace theirs in an existing ``--json`` report and the others are kept (each entry
-carries its own date and machine load). ``--arg KEY=VALUE`` is passed to the selected modules'
-``run`` as a keyword (the value read as JSON where it parses, else as a string).
+Performance table between its markers in the README. ``--only`` with ``--merge`` re-measures
+some modules and keeps the other entries of the ``--json`` file; every entry records the date
+and the machine's load around its own module, and the table says the range. ``--arg KEY=VALUE``
+is passed to the selected modules' ``run`` as a keyword (the value read as JSON where it parses,
+else as a string), e.g. ``--only bench_ego --arg cache=ego.jsonl``.
 """
 from __future__ import annotations
 
@@ -51,6 +52,7 @@ def run_all(quick: bool = False, only: list[str] | None = None, kwargs: dict | N
         if only and name not in only:
             continue
         module = importlib.import_module(f"benchmarks.{name}")
+        before = os.getloadavg()[0]
         t0 = time.perf_counter()
         try:
             result = module.run(quick=quick, **(kwargs or {}))
@@ -59,6 +61,8 @@ def run_all(quick: bool = False, only: list[str] | None = None, kwargs: dict | N
         results = result if isinstance(result, list) else [result]
         for res in results:
             res["seconds"] = time.perf_counter() - t0
+            res["date"], res["load"] = time.strftime("%Y-%m-%d"), [before, os.getloadavg()[0]]
+            res.setdefault("module", name)
             entries[res.get("name", name)] = res
             print(f"{res.get('name', name)}: " + (f"ratio {_ratio(res['ratio'])}, cold {_ratio(res.get('ratio_cold'))}"
                                                     if "ratio" in res else res.get("skipped", "")), flush=True)
@@ -87,9 +91,24 @@ def _target(r: dict) -> str:
     return ", ".join(parts)
 
 
+def merged(old: dict, new: dict) -> dict:
+    """``old``'s entries with ``new``'s measured ones in their place (the order of the modules kept)."""
+    entries = dict(old.get("benchmarks", {}))
+    entries.update(new["benchmarks"])
+    order = sorted(entries, key=lambda k: (entries[k].get("module", k), k))
+    loads = [v for e in entries.values() for v in e.get("load", [])] or new["load"]
+    dates = sorted({e["date"] for e in entries.values() if "date" in e} | {new["date"]})
+    return dict(new, benchmarks={k: entries[k] for k in order}, load=[min(loads), max(loads)],
+                date=dates[0] if len(dates) == 1 else f"{dates[0]} to {dates[-1]}", merged=True)
+
+
 def table(report: dict) -> str:
     load = report.get("load")
-    busy = f", load average {load[0]:.1f} before and {load[1]:.1f} after (other work on the machine)" if load else ""
+    busy = ""
+    if load and report.get("merged"):
+        busy = f", load average {load[0]:.1f} to {load[1]:.1f} around the modules (other work on the machine)"
+    elif load:
+        busy = f", load average {load[0]:.1f} before and {load[1]:.1f} after (other work on the machine)"
     lines = [f"Measured on {report['machine']} ({report['date']}{', quick' if report['quick'] else ''}{busy}); "
              "`python benchmarks/run.py --json benchmarks/latest.json --readme README.md` regenerates it. "
              "Warm: optdesign and its peer already built and started, median of alternated repeats (min-max in "
@@ -103,15 +122,8 @@ def table(report: dict) -> str:
             continue
         lines.append(f"| {name} | {r['ours']:.4g} {r.get('unit', '')} | {r['baseline']:.4g} {r.get('unit', '')} | "
                      f"{_ratio(r['ratio'], r.get('ratio_spread'))} | {_ratio(r.get('ratio_cold'))} | {_target(r)} | "
-                     f"{r.get('notes', '')}{_own_run(report, r)} |")
+                     f"{r.get('notes', '')} |")
     return "\n".join(lines)
-
-
-def _own_run(report: dict, r: dict) -> str:
-    """Where an entry was measured in a later partial run (``--only``): its date and machine load."""
-    if not r.get("load") or r.get("load") == report.get("load"):
-        return ""
-    return f" (measured separately, {r.get('date', '')}, load average {r['load'][0]:.1f} before, {r['load'][1]:.1f} after)"
 
 
 def update_readme(readme: Path, report: dict) -> None:
@@ -130,6 +142,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", metavar="FILE", help="write the report as JSON")
     ap.add_argument("--readme", metavar="README", help="rewrite the README's Performance table")
     ap.add_argument("--only", nargs="*", help="benchmark module names (bench_...)")
+    ap.add_argument("--merge", action="store_true", help="keep the --json file's other entries")
     ap.add_argument("--arg", action="append", default=[], metavar="KEY=VALUE",
                     help="a keyword of the selected modules' run() (e.g. seeds=5)")
     args = ap.parse_args(argv)
@@ -143,12 +156,12 @@ def main(argv=None) -> int:
         except json.JSONDecodeError:
             kwargs[key] = value
     report = run_all(quick=args.quick, only=args.only, kwargs=kwargs)
-    if args.only and args.json and Path(args.json).exists():  # a partial run updates the full report
-        full = json.loads(Path(args.json).read_text())
-        for entry in report["benchmarks"].values():
-            entry["date"], entry["load"] = report["date"], report["load"]
-        full["benchmarks"].update(report["benchmarks"])
-        report = full
+    if args.merge and args.json and Path(args.json).exists():
+        old = json.loads(Path(args.json).read_text())
+        if old.get("quick") != report["quick"]:
+            print("benchmarks/run.py: --merge needs the same mode (--quick or full) as the file's", file=sys.stderr)
+            return 2
+        report = merged(old, report)
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
     if args.readme:

@@ -10,6 +10,7 @@
 ``sweep``          :class:`SweepResult`
 ``surrogate``      :class:`SurrogateResult`
 ``ego``            :class:`EGOResult`
+``cases``          :class:`CasesResult`
 =================  ======================================================================
 """
 from .base import HasBest, ResultContract, jsonable, value_line, write_json, write_rows
@@ -21,10 +22,11 @@ from .roots import RootResult
 from .sweep import SweepResult
 from .surrogate import SurrogateResult
 from .ego import EGOResult
+from .cases import CasesResult
 
 __all__ = [
     "ResultContract", "HasBest", "jsonable", "value_line", "write_json", "write_rows",
     "Result", "result_from_raw", "failed_result", "MultistartResult", "Optimum", "GeneticResult", "GeneticStudy",
     "plot_generations", "ParetoFront", "hypervolume_min", "nondominated_mask", "unique_rows", "RootResult",
-    "SweepResult", "SurrogateResult", "EGOResult",
+    "SweepResult", "SurrogateResult", "CasesResult", "EGOResult",
 ]

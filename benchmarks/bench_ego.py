@@ -43,6 +43,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 import warnings
@@ -144,7 +145,8 @@ def _one(tool, pb, seed, budget):
         raise RuntimeError(f"{tool} did not start from the shared initial design")
     F, G = pb.evaluate(X)
     return {"calls_to_1pct": pb.calls_to_target(F, G), "calls": len(X), "rounds": rounds,
-            "s_per_round": wall / max(rounds, 1), "best_feasible": _best(pb, F, G)}
+            "s_per_round": wall / max(rounds, 1), "best_feasible": _best(pb, F, G),
+            "load": os.getloadavg()[0]}  # the machine's 1-minute load at the end of the run: other work on it
 
 
 def _best(pb, F, G):
@@ -214,6 +216,13 @@ def measure(problem: str, seeds, tools=TOOLS, log=print, seeds_for: dict | None 
     return out
 
 
+def _reached(v: dict) -> str:
+    """How many seeds got within 1 % and the median calls of those (a median over all seeds is inf
+    when half of them never get there)."""
+    hit = [c for c in v["calls_to_1pct"] if math.isfinite(c)]
+    return f"reached in {len(hit)} of {len(v['seeds'])} seeds" + (f", median of those {np.median(hit):g}" if hit else "")
+
+
 def _entries(m: dict) -> list[dict]:
     """Rows of benchmarks/run.py: calls to 1 % (the better peer) and time per round (SMT's EGO)."""
     t = m["tools"]
@@ -231,9 +240,8 @@ def _entries(m: dict) -> list[dict]:
             "tools": t, "budget": m["budget"], "initial": m["initial"], "seeds": m["seeds"],
             "notes": (f"median over seeds of simulator calls until a feasible call within 1 % of "
                       f"f* = {m['fstar']:g} (initial {m['initial']}, budget {m['budget']}); peer = the better of "
-                      + ", ".join(f"{k} {v['median_calls_to_1pct']:g} ({v['reached']} of {len(v['seeds'])} seeds reached)"
-                                  for k, v in peers.items())
-                      + f"; optdesign reached in {ours['reached']} of {len(ours['seeds'])} seeds; ratio = peer / optdesign")})
+                      + ", ".join(f"{k} {v['median_calls_to_1pct']:g} ({_reached(v)})" for k, v in peers.items())
+                      + f"; optdesign {_reached(ours)}; ratio = peer / optdesign (0 where optdesign's median is inf)")})
     smt = t.get("smt", {})
     if ours and "median_ms_per_round" not in smt and "cold_ms_per_round" in smt:
         rows.append({
@@ -273,6 +281,12 @@ def run(quick: bool = False, problems=None, seeds: int | None = None, tools=TOOL
     rows = []
     for problem in problems:
         rows += _entries(measure(problem, range(n), tools, log, seeds_for, cache, cached_only))
+    if cached_only:  # the runs were made before, maybe in several processes: say so, with their load where known
+        loads = [r["load"] for r in cache.runs.values() if isinstance(r, dict) and "load" in r]
+        said = (f", load average {min(loads):.1f} to {max(loads):.1f} at their ends" if loads else
+                ", their load not recorded")
+        for row in rows:
+            row["notes"] += f" (runs read back from a cache of runs made in separate processes{said})"
     return rows
 
 

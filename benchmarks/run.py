@@ -1,6 +1,7 @@
 """Run every benchmark side by side with its peer and report ratios.
 
     python benchmarks/run.py [--quick] [--json FILE] [--readme README.md] [--only bench_x ...] [--merge]
+                             [--arg KEY=VALUE ...]
 
 Each ``benchmarks/bench_*.py`` module exposes ``run(quick=False) -> dict`` (or a list of them)
 with at least ``ours``, ``baseline``, ``ratio`` (the warm figure: how many times faster, or
@@ -10,7 +11,9 @@ compile and worker start included), ``ratio_spread`` ([min, max] over the repeat
 ``target_max`` (a ceiling, for a ratio that is a cost fraction). ``--readme`` rewrites the
 Performance table between its markers in the README. ``--only`` with ``--merge`` re-measures
 some modules and keeps the other entries of the ``--json`` file; every entry records the date
-and the machine's load around its own module, and the table says the range.
+and the machine's load around its own module, and the table says the range. ``--arg KEY=VALUE``
+is passed to the selected modules' ``run`` as a keyword (the value read as JSON where it parses,
+else as a string), e.g. ``--only bench_ego --arg cache=ego.jsonl``.
 """
 from __future__ import annotations
 
@@ -41,7 +44,7 @@ def machine() -> str:
     return f"{os.cpu_count()} cores, {cpu}, Python {platform.python_version()}"
 
 
-def run_all(quick: bool = False, only: list[str] | None = None) -> dict:
+def run_all(quick: bool = False, only: list[str] | None = None, kwargs: dict | None = None) -> dict:
     entries = {}
     load = [os.getloadavg()[0]]  # the machine's 1-minute load before and after: other work on it
     for path in sorted(HERE.glob("bench_*.py")):
@@ -52,7 +55,7 @@ def run_all(quick: bool = False, only: list[str] | None = None) -> dict:
         before = os.getloadavg()[0]
         t0 = time.perf_counter()
         try:
-            result = module.run(quick=quick)
+            result = module.run(quick=quick, **(kwargs or {}))
         except ImportError as exc:  # an optional peer (pymoo, dask) is missing
             result = {"skipped": f"{type(exc).__name__}: {exc}"}
         results = result if isinstance(result, list) else [result]
@@ -140,8 +143,19 @@ def main(argv=None) -> int:
     ap.add_argument("--readme", metavar="README", help="rewrite the README's Performance table")
     ap.add_argument("--only", nargs="*", help="benchmark module names (bench_...)")
     ap.add_argument("--merge", action="store_true", help="keep the --json file's other entries")
+    ap.add_argument("--arg", action="append", default=[], metavar="KEY=VALUE",
+                    help="a keyword of the selected modules' run() (e.g. seeds=5)")
     args = ap.parse_args(argv)
-    report = run_all(quick=args.quick, only=args.only)
+    kwargs = {}
+    for item in args.arg:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            ap.error(f"--arg takes KEY=VALUE, got {item!r}")
+        try:
+            kwargs[key] = json.loads(value)
+        except json.JSONDecodeError:
+            kwargs[key] = value
+    report = run_all(quick=args.quick, only=args.only, kwargs=kwargs)
     if args.merge and args.json and Path(args.json).exists():
         old = json.loads(Path(args.json).read_text())
         if old.get("quick") != report["quick"]:

@@ -3,6 +3,7 @@ the option, what was expected and, where useful, a hint."""
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
@@ -68,3 +69,37 @@ def case_table(cp, cases: dict, only=None) -> dict:
             raise InputError(f"unknown case(s) {', '.join(map(repr, missing))}; cases: {', '.join(out)}")
         out = {n: out[n] for n in only}
     return out
+
+
+def runs_and_responses(X, y, drop_nonfinite: bool, who: str):
+    """``X`` (runs x variables, or a ``doe.Design``) and ``y`` (one response per run) as float arrays.
+
+    Rows with a non-finite value raise, or are dropped with a warning naming ``who`` when
+    ``drop_nonfinite``; returns ``(X, y, dropped row indices)``.
+    """
+    if hasattr(X, "points") and hasattr(X, "names"):  # a doe.Design
+        X = X.points
+    try:
+        Xa = np.asarray(X, float)
+        ya = np.asarray(y, float)
+    except (TypeError, ValueError):
+        raise InputError("X and y must be numeric arrays (X: runs x variables, y: one value per run)") from None
+    if Xa.ndim == 1:
+        Xa = Xa.reshape(-1, 1)
+    if Xa.ndim != 2:
+        raise InputError(f"X must be a 2-D array (runs x variables), got shape {Xa.shape}")
+    if ya.ndim == 2 and 1 in ya.shape:
+        ya = ya.ravel()
+    if ya.ndim != 1:
+        raise InputError(f"y must be 1-D (one response per run), got shape {ya.shape}; fit one response at a time")
+    if ya.shape[0] != Xa.shape[0]:
+        raise InputError(f"X has {Xa.shape[0]} runs but y has {ya.shape[0]} values; give one response per row of X")
+    bad = [int(i) for i in np.flatnonzero(~(np.isfinite(ya) & np.all(np.isfinite(Xa), axis=1)))]
+    if bad:
+        if not drop_nonfinite:
+            raise InputError(f"non-finite values (NaN or inf) in runs (rows) {bad} of X or y; fix or remove "
+                             "them, or pass drop_nonfinite=True to drop them")
+        warnings.warn(f"{who}: dropped {len(bad)} run(s) with non-finite values: rows {bad}", stacklevel=4)
+        keep = np.setdiff1d(np.arange(len(ya)), bad)
+        Xa, ya = Xa[keep], ya[keep]
+    return Xa, ya, bad

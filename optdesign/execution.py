@@ -78,22 +78,8 @@ EXECUTORS = ("serial", "process", "dask")
 MAX_CHUNK = 50  # units per task: ~50-250 ms of 1-5 ms solves, small next to the ~1 ms task cost
 
 
-# -- per-unit randomness ---------------------------------------------------------------------
-def unit_seed(seed: int, index: int) -> np.random.SeedSequence:
-    """The seed sequence of unit ``index`` of a study seeded with ``seed``.
-
-    It depends only on (seed, index), so a unit draws the same numbers whichever executor runs
-    it, in whatever order, and whether or not the study was interrupted and resumed.
-    """
-    if seed is None or int(seed) != seed or seed < 0 or index < 0:
-        raise InputError(f"unit seeds need a non-negative integer study seed and index, got seed={seed!r}, "
-                         f"index={index!r}")
-    return np.random.SeedSequence([int(seed), int(index)])
-
-
-def unit_rng(seed: int, index: int) -> np.random.Generator:
-    """A numpy Generator for unit ``index`` of a study seeded with ``seed`` (see :func:`unit_seed`)."""
-    return np.random.default_rng(unit_seed(seed, index))
+# per-unit randomness lives with the samplers (optdesign.sampling); kept here by name for callers
+from .sampling import unit_rng, unit_seed  # noqa: E402,F401
 
 
 # -- portable problems -----------------------------------------------------------------------

@@ -103,6 +103,11 @@ Notes for users
   factorial design); with d s the first and second derivatives there are exact.
 * The variance expression is not clipped at zero: it is about 1e-12 below or above zero at the
   runs. Take ``sqrt(fmax(variance, tiny))`` for a standard deviation.
+* EGO: :func:`log_expected_improvement`, :func:`log_probability_of_feasibility` and
+  :func:`infill_problem` write the constrained infill criterion as CasADi expressions of the mean
+  and variance expressions (exact derivatives, no underflow in the tails); :meth:`KrigingModel.with_runs`
+  conditions a model on further runs with its hyperparameters held (batches, failed calls).
+  :func:`optdesign.ego` uses them.
 """
 from __future__ import annotations
 
@@ -115,6 +120,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from .checks import runs_and_responses
 from .errors import InputError
 from .results import jsonable, write_json
 from .terms import default_names
@@ -124,6 +130,11 @@ TRENDS = ("constant", "linear", "quadratic")
 INSTALL_HINT = "install it with pip install 'optdesign[kriging]'"
 ILL_CONDITIONED = 1e14  # cond(R) above which rounding errors in predictions may reach 1e-2 relative (bound)
 _SQ3, _SQ5 = math.sqrt(3.0), math.sqrt(5.0)
+#: why a Problem of kriging expressions has no kink a solver sees, although its graph holds comparisons
+#: (``Problem.metadata["smooth_by_construction"]``: no NonSmoothWarning)
+SMOOTH_BY_CONSTRUCTION = ("kriging expressions: |d| of the Matern kernels is d times a piecewise-constant sign (the "
+                          "correlation is twice differentiable at d = 0, see the module notes); the log EI / log PoF "
+                          "tails switch where value and slope agree")
 
 
 # -- kernels and trend bases (numpy and CasADi share the formulas) --------------------------------
@@ -236,6 +247,10 @@ class KrigingModel:
     q2, rmse_loo : float
         ``1 - sum(loo_residual²) / sum((y - mean y)²)`` and the RMS leave-one-out residual.
     """
+
+    #: an interpolating model: the surrogate drivers fit it to every run, where a regression
+    #: polynomial is fitted to the runs near its trust region (``od.rsm.fit_model``)
+    interpolates = True
 
     def __init__(self, X, y, *, kernel: str, trend: str, theta, x_offset, x_scale, y_offset: float,
                  y_scale: float, nugget: float, process_variance: float | None = None, names=None,
@@ -389,7 +404,34 @@ class KrigingModel:
         w = ca.mtimes(Ginv_t, ca.mtimes(ca.DM(self._Ft.T), v) - f)
         return self.process_variance * (1.0 - ca.dot(v, v) + ca.dot(w, w))
 
+    def with_runs(self, X, y) -> "KrigingModel":
+        """This model conditioned on more runs, with its hyperparameters held (theta, normalisation,
+        nugget, sigma²): the kriging-believer and constant-liar step of batch EGO.
+
+        Parameters
+        ----------
+        X : array (m, k)
+            Further runs in the user's units (none may repeat a run of the model).
+        y : array (m,)
+            Their (believed) responses.
+        """
+        Xa = np.atleast_2d(np.asarray(X, float)).reshape(-1, self.k)
+        return KrigingModel(np.vstack([self.X, Xa]), np.concatenate([self.y, np.asarray(y, float).ravel()]),
+                            kernel=self.kernel, trend=self.trend, theta=self.theta, x_offset=self.x_offset,
+                            x_scale=self.x_scale, y_offset=self.y_offset, y_scale=self.y_scale, nugget=self.nugget,
+                            process_variance=self.process_variance, names=self.names, response=self.response,
+                            fit_info=dict(self.fit_info, conditioned_runs=len(Xa)))
+
     # -- statistics and records ----------------------------------------------------------------
+    def fit_summary(self) -> dict:
+        """The fit in a few JSON-ready numbers (what a surrogate driver records per round)."""
+        st = self.statistics()
+        return jsonable({"model": "kriging", "kernel": self.kernel, "trend": self.trend, "n": self.n,
+                         "q2": self.q2, "r2_pred": self.q2, "rmse_loo": self.rmse_loo,
+                         "length_scales": self.length_scales, "process_variance": self.process_variance,
+                         "max_standardized_residual": st["max_standardized_residual"],
+                         "condition_number": self.condition_number})
+
     def statistics(self) -> dict:
         i = int(np.argmax(np.abs(self.standardized_residuals)))
         return {"n": self.n, "k": self.k, "q2": self.q2, "rmse_loo": self.rmse_loo, "press": self.press,
@@ -538,33 +580,9 @@ def _file_stem(name: str) -> str:
 
 # -- fitting ------------------------------------------------------------------------------------
 def _prepare(X, y, names, drop_nonfinite: bool):
-    if hasattr(X, "points") and hasattr(X, "names"):  # a doe.Design
-        if names is None:
-            names = X.names
-        X = X.points
-    try:
-        Xa = np.asarray(X, float)
-        ya = np.asarray(y, float)
-    except (TypeError, ValueError):
-        raise InputError("X and y must be numeric arrays (X: runs x variables, y: one value per run)") from None
-    if Xa.ndim == 1:
-        Xa = Xa.reshape(-1, 1)
-    if Xa.ndim != 2:
-        raise InputError(f"X must be a 2-D array (runs x variables), got shape {Xa.shape}")
-    if ya.ndim == 2 and 1 in ya.shape:
-        ya = ya.ravel()
-    if ya.ndim != 1:
-        raise InputError(f"y must be 1-D (one response per run), got shape {ya.shape}; fit one response at a time")
-    if ya.shape[0] != Xa.shape[0]:
-        raise InputError(f"X has {Xa.shape[0]} runs but y has {ya.shape[0]} values; give one response per row of X")
-    bad = [int(i) for i in np.flatnonzero(~(np.isfinite(ya) & np.all(np.isfinite(Xa), axis=1)))]
-    if bad:
-        if not drop_nonfinite:
-            raise InputError(f"non-finite values (NaN or inf) in runs (rows) {bad} of X or y; fix or remove "
-                             "them, or pass drop_nonfinite=True to drop them")
-        warnings.warn(f"kriging.fit: dropped {len(bad)} run(s) with non-finite values: rows {bad}", stacklevel=3)
-        keep = np.setdiff1d(np.arange(len(ya)), bad)
-        Xa, ya = Xa[keep], ya[keep]
+    if names is None and hasattr(X, "points") and hasattr(X, "names"):  # a doe.Design names its columns
+        names = X.names
+    Xa, ya, bad = runs_and_responses(X, y, drop_nonfinite, "kriging.fit")
     k = Xa.shape[1]
     if names is None:
         names = default_names(k)
@@ -600,6 +618,18 @@ def _check_runs(X, y, names, trend):
                          "one, or drop the repeats")
 
 
+def average_replicates(X, y) -> tuple[np.ndarray, np.ndarray, int]:
+    """Runs at the same point averaged into one, in order of first occurrence; returns (X, y, runs merged)."""
+    _, first, inverse = np.unique(X, axis=0, return_index=True, return_inverse=True)
+    inverse = np.asarray(inverse).ravel()
+    if len(first) == len(X):
+        return X, y, 0
+    order = np.argsort(first)
+    Xu = X[first[order]]
+    yu = np.array([y[inverse == g].mean() for g in order])
+    return Xu, yu, len(X) - len(first)
+
+
 def _egobox():
     try:
         import egobox
@@ -609,7 +639,7 @@ def _egobox():
 
 
 def fit(design_or_X, y, names=None, response: str = "y", kernel: str = "matern52", trend: str = "constant",
-        seed: int = 0, starts: int = 10, drop_nonfinite: bool = False) -> KrigingModel:
+        seed: int = 0, starts: int = 10, drop_nonfinite: bool = False, replicates: str = "error") -> KrigingModel:
     """Fit a kriging model by maximum likelihood (egobox) and rebuild it as exact expressions.
 
     Parameters
@@ -632,6 +662,10 @@ def fit(design_or_X, y, names=None, response: str = "y", kernel: str = "matern52
         Hyperparameter optimisation starts.
     drop_nonfinite : bool
         Drop runs with NaN/inf values (with a warning) instead of raising.
+    replicates : {"error", "average"}
+        A point that occurs more than once (e.g. the centre runs of a Box-Behnken design) is
+        refused (``"error"``: an interpolating model takes each point once), or its runs are
+        averaged into one (``"average"``; ``fit_info["averaged_replicates"]`` counts the runs merged).
 
     Returns
     -------
@@ -644,6 +678,11 @@ def fit(design_or_X, y, names=None, response: str = "y", kernel: str = "matern52
         response, an unknown kernel or trend, or egobox not installed.
     """
     Xa, ya, names, dropped = _prepare(design_or_X, y, names, drop_nonfinite)
+    if replicates not in ("error", "average"):
+        raise InputError(f"replicates must be 'error' or 'average', got {replicates!r}")
+    merged = 0
+    if replicates == "average":
+        Xa, ya, merged = average_replicates(Xa, ya)
     if kernel not in KERNELS:
         raise InputError(f"unknown kernel {kernel!r}; choose one of {', '.join(KERNELS)}")
     if trend not in TRENDS:
@@ -662,7 +701,7 @@ def fit(design_or_X, y, names=None, response: str = "y", kernel: str = "matern52
     expert, params = _egobox_state(gp, eg)
     info = {"library": "egobox", "version": getattr(eg, "__version__", "?"), "seed": int(seed),
             "starts": int(starts), "likelihood": expert.get("likelihood"),
-            "theta_bounds": params.get("theta_bounds"), "dropped_rows": dropped}
+            "theta_bounds": params.get("theta_bounds"), "dropped_rows": dropped, "averaged_replicates": merged}
     model = KrigingModel(Xa, ya, kernel=kernel, trend=trend, theta=params["theta"], x_offset=params["x_offset"],
                          x_scale=params["x_scale"], y_offset=params["y_offset"], y_scale=params["y_scale"],
                          nugget=params["nugget"], names=names, response=response, fit_info=info)
@@ -708,4 +747,155 @@ def _egobox_state(gp, eg) -> tuple[dict, dict]:
     return expert, params
 
 
-__all__ = ["fit", "KrigingModel", "KERNELS", "TRENDS", "correlation", "trend_basis", "trend_size"]
+# -- infill criteria of efficient global optimisation --------------------------------------------
+# CasADi expressions of the kriging mean m and variance v, exact in value and derivatives. With
+# s = sqrt(max(v, floor)), the expected improvement over the best value b (minimisation) is
+#     EI = s h(u),  h(u) = phi(u) + u Phi(u),  u = (b - m) / s       (Jones, Schonlau & Welch 1998)
+# and the probability that a response stays below a limit c is Phi((c - m) / s) (Schonlau 1997).
+# Their logarithms are written so that neither underflows far from the optimum, where EI is below
+# 1e-300 and a plain EI gives SQP a zero gradient (Ament et al. 2023, "Unexpected improvements to
+# expected improvement"): above u = -3 directly through erf; below it through the Mills ratio
+# R(t) = (1 - Phi(t)) / phi(t), t = -u, from Laplace's continued fraction (60 levels: exact to
+# rounding for t >= 3), so log Phi(u) = log phi(u) + log R(t) and h(u) = phi(u) (1 - t R(t)).
+# Both branches are evaluated on clipped arguments, so the branch not taken stays finite.
+_SWITCH = -3.0
+_CF_LEVELS = 60
+_LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
+_SQ2 = math.sqrt(2.0)
+
+
+def _mills_ratio(t):
+    r = t
+    for level in range(_CF_LEVELS, 0, -1):
+        r = t + level / r
+    return 1.0 / r
+
+
+def log_normal_cdf(v):
+    """log Phi(v) of a CasADi expression, accurate for every v (no underflow to -inf)."""
+    upper = v > _SWITCH
+    vd, vt = ca.if_else(upper, v, _SWITCH), -ca.if_else(upper, _SWITCH, v)  # exact slopes at the switch
+    tail = -0.5 * vt ** 2 - _LOG_SQRT_2PI + ca.log(_mills_ratio(vt))
+    return ca.if_else(upper, ca.log(0.5 * (1.0 + ca.erf(vd / _SQ2))), tail)
+
+
+def _log_h(u):
+    """log(phi(u) + u Phi(u)), the expected improvement of a standard normal over u."""
+    upper = u > _SWITCH
+    ud, t = ca.if_else(upper, u, _SWITCH), -ca.if_else(upper, _SWITCH, u)
+    direct = ca.log(ca.exp(-0.5 * ud ** 2 - _LOG_SQRT_2PI) + ud * 0.5 * (1.0 + ca.erf(ud / _SQ2)))
+    tail = -0.5 * t ** 2 - _LOG_SQRT_2PI + ca.log(1.0 - t * _mills_ratio(t))
+    return ca.if_else(upper, direct, tail)
+
+
+def _std(variance, floor: float):
+    return ca.sqrt(ca.fmax(variance, floor))
+
+
+def log_expected_improvement(mean, variance, best: float, floor: float):
+    """log EI of a minimised response below ``best``, from its kriging ``mean`` and ``variance`` expressions.
+
+    Parameters
+    ----------
+    mean, variance : CasADi expressions
+        :meth:`KrigingModel.mean_expression` and :meth:`KrigingModel.variance_expression` (or
+        the negated mean of a maximised response).
+    best : float
+        The best (lowest) value observed so far.
+    floor : float
+        Variance below which the standard deviation is held at ``sqrt(floor)`` (the variance is
+        rounding noise of order 1e-12 sigma² at the runs): e.g. ``1e-10 * process_variance``.
+    """
+    s = _std(variance, floor)
+    return ca.log(s) + _log_h((best - mean) / s)
+
+
+def log_probability_of_feasibility(mean, variance, lower: float, upper: float, floor: float):
+    """log P(lower <= Y <= upper) for a kriging response Y (either limit may be infinite).
+
+    A two-sided range is ``log(Phi(b) - Phi(a))`` computed as ``log Phi(b) + log(1 - Phi(a)/Phi(b))``.
+    """
+    s = _std(variance, floor)
+    if math.isfinite(upper) and math.isfinite(lower):
+        if not lower < upper:
+            raise InputError(f"a probability of feasibility needs lower < upper, got [{lower}, {upper}]; "
+                             "write an equality as a narrow range")
+        hi, lo = log_normal_cdf((upper - mean) / s), log_normal_cdf((lower - mean) / s)
+        return hi + ca.log(ca.fmax(1.0 - ca.exp(lo - hi), 1e-300))
+    if math.isfinite(upper):
+        return log_normal_cdf((upper - mean) / s)
+    if math.isfinite(lower):
+        return log_normal_cdf((mean - lower) / s)
+    return 0 * mean
+
+
+# runs from which the infill problem uses MX symbols: the variance's n x n product is n² SX nodes, and
+# building the exact Hessian of the criterion on them costs more than the MX evaluations save from
+# about 40 runs (one round's criterion build, screen and 20 SQP solves, 2-D and 6-D, measured side by side)
+MX_FROM_RUNS = 40
+VARIANCE_FLOOR = 1e-10  # of sigma²: the variance below which the standard deviation is held (rounding noise)
+
+
+def infill_problem(models: dict, objective: str, sense: str = "min", constraints: dict | None = None,
+                   best: float | None = None, bounds: dict | None = None, name: str = "infill"):
+    """The constrained EGO infill criterion as a Problem: maximise ``log EI(x) + sum_j log PoF_j(x)``.
+
+    Parameters
+    ----------
+    models : dict
+        Response name -> :class:`KrigingModel`, all of the same inputs (``names``).
+    objective : str
+        The response whose expected improvement is sought; ``sense`` is ``"min"`` or ``"max"``.
+    constraints : dict, optional
+        Response name -> (lower, upper), either side possibly infinite.
+    best : float or None
+        The best feasible objective observed (declared sense). None: no run is feasible yet, and
+        the criterion is the probability of feasibility alone.
+    bounds : dict, optional
+        Input name -> (lower, upper); default the range of the runs.
+
+    Returns
+    -------
+    Problem
+        One objective, ``log_criterion``, to maximise; outputs ``log_ei`` and ``log_pof`` (the
+        parts) and, per response, ``mean_<name>`` and ``std_<name>``.
+    """
+    from .problem import Problem
+
+    first = models[objective]
+    n = max(m.n for m in models.values())
+    p = Problem(name, description=f"EGO infill criterion on kriging models of {', '.join(models)}",
+                symbolic="MX" if n >= MX_FROM_RUNS else "SX")
+    p.metadata["smooth_by_construction"] = SMOOTH_BY_CONSTRUCTION
+    xs = []
+    for j, var in enumerate(first.names):
+        lo, hi = (bounds or {}).get(var, (float(first.X[:, j].min()), float(first.X[:, j].max())))
+        xs.append(p.variable(var, lower=lo, upper=hi))
+    parts = {}
+    for resp, m in models.items():
+        floor = VARIANCE_FLOOR * m.process_variance
+        mean, var = m.mean_expression(xs), m.variance_expression(xs)
+        parts[resp] = (mean, var, floor)
+        p.output(f"mean_{_file_stem(resp)}", mean)
+        p.output(f"std_{_file_stem(resp)}", ca.sqrt(ca.fmax(var, floor)))
+    log_pof = 0
+    for resp, (lo, hi) in (constraints or {}).items():
+        mean, var, floor = parts[resp]
+        log_pof = log_pof + log_probability_of_feasibility(mean, var, lo, hi, floor)
+    log_pof = log_pof + 0 * parts[objective][0]      # an expression even without constraints
+    if best is None:
+        criterion, log_ei = log_pof, 0 * log_pof
+    else:
+        mean, var, floor = parts[objective]
+        sign = -1.0 if sense == "max" else 1.0
+        log_ei = log_expected_improvement(sign * mean, var, sign * float(best), floor)
+        criterion = log_ei + log_pof
+    p.maximize(criterion, name="log_criterion")
+    p.output("log_ei", log_ei)
+    p.output("log_pof", log_pof)
+    return p
+
+
+__all__ = ["fit", "KrigingModel", "KERNELS", "TRENDS", "correlation", "trend_basis", "trend_size",
+           "average_replicates", "log_normal_cdf", "log_expected_improvement", "log_probability_of_feasibility",
+           "infill_problem"]

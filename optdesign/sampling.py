@@ -50,3 +50,21 @@ def sample_box(lower, upper, n: int, sampler: str = "lhs", seed=0, reference=Non
     hi = np.where(np.isfinite(hi), hi, lo + 2 * sp)
     u = unit_sample(n, lo.size, sampler, seed)
     return lo + (hi - lo) * u
+
+
+# -- per-unit randomness ---------------------------------------------------------------------
+def unit_seed(seed: int, index: int) -> np.random.SeedSequence:
+    """The seed sequence of unit ``index`` of a study seeded with ``seed``.
+
+    It depends only on (seed, index), so a unit draws the same numbers whichever executor runs
+    it, in whatever order, and whether or not the study was interrupted and resumed.
+    """
+    if seed is None or int(seed) != seed or seed < 0 or index < 0:
+        raise InputError(f"unit seeds need a non-negative integer study seed and index, got seed={seed!r}, "
+                         f"index={index!r}")
+    return np.random.SeedSequence([int(seed), int(index)])
+
+
+def unit_rng(seed: int, index: int) -> np.random.Generator:
+    """A numpy Generator for unit ``index`` of a study seeded with ``seed`` (see :func:`unit_seed`)."""
+    return np.random.default_rng(unit_seed(seed, index))

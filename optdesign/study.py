@@ -39,7 +39,7 @@ closes them. By hand::
   are read as they are and upgraded to schema 2 when resumed.
 * ``resume=False`` refuses a store that already holds units of this study; ``resume=True``
   continues it (or starts it, if the file is new).
-* Unit randomness: ``study.rng(index)`` / :func:`optdesign.execution.unit_rng` derive a
+* Unit randomness: ``study.rng(index)`` / :func:`optdesign.sampling.unit_rng` derive a
   Generator from (seed, index) only, so the answer does not depend on where the study was
   cut, how it was resumed or which executor ran it.
 * ``StudyInterrupted`` (a ``KeyboardInterrupt``) is what drivers raise after Ctrl-C once
@@ -445,7 +445,7 @@ class Study:
     # -- randomness ---------------------------------------------------------------------------
     def rng(self, index: int) -> np.random.Generator:
         """The Generator of unit ``index`` (from the study seed and the index only)."""
-        from .execution import unit_rng
+        from .sampling import unit_rng
 
         if self.seed is None:
             raise InputError(f"store {str(self.path)!r} has no seed; open the study with seed=")

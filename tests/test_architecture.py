@@ -14,7 +14,8 @@ import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "optdesign"
-DRIVERS_LINES_BEFORE = 3643
+DRIVERS_LINES_BEFORE = 3643  # of the drivers below, before the run loop and the result contract took their shares
+DRIVERS_BEFORE = ("genetic", "local", "multistart", "pareto", "roots", "surrogate", "sweep")
 
 
 def module_name(path: Path) -> str:
@@ -162,3 +163,9 @@ def test_drivers_hold_algorithms_only():
                     bad.append(f"{name}: from {source}")
                 bad += [f"{name}: {a.name} from {source}" for a in node.names if a.name in LIFECYCLE_NAMES]
     assert bad == [], "drivers own no lifecycle (run.py does): " + "; ".join(bad)
+    # a driver added since holds its algorithm too: no result class, no plotting, no store of its own
+    for path in (PACKAGE / "drivers").glob("*.py"):
+        text = path.read_text()
+        assert "matplotlib" not in text and "sqlite3" not in text, path.name
+        assert not any(isinstance(n, ast.ClassDef) and n.name.endswith("Result") for n in ast.walk(ast.parse(text))), \
+            path.name

@@ -149,7 +149,7 @@ def _finish(cp, best, tried, objective, alone):
 
 
 def solve_starts(cp, X0, pvec, method: str, objective: int = 0, history: bool = False, epsilon_upper=None,
-                 batch: bool = True, second_opinion: bool = False, direction=None, options=None) -> list:
+                 batch: bool = True, second_opinion: bool = False, direction=None, options: dict | None = None) -> list:
     """Raw solves (:class:`~optdesign.compiled.RawSolve`) from every start of ``X0`` with ``method``
     (``auto``: see the module docstring). ``epsilon_upper``: one row of bounds per start, or None;
     ``direction``: the direction form's ``(a, r, s)`` shared by every start (see
@@ -215,14 +215,15 @@ class LocalSolve:
     """One local solve of a compiled problem from a start point, as a picklable executor unit:
     ``x0 -> Result`` (a GA individual's polish, an epsilon-constraint row)."""
 
-    def __init__(self, cp, pvec, method: str, objective: int, history: bool = False):
+    def __init__(self, cp, pvec, method: str, objective: int, history: bool = False, options: dict | None = None):
         self.cp, self.pvec, self.method, self.objective, self.history = cp, pvec, method, objective, history
+        self.options = options
 
     def __call__(self, x0, epsilon_upper=None, method: str | None = None, direction=None, options=None) -> Result:
         method = method or self.method
         eps = None if epsilon_upper is None else [epsilon_upper]
         raw = solve_starts(self.cp, [x0], self.pvec, method, self.objective, self.history, eps, batch=False,
-                           direction=direction, options=options)[0]
+                           direction=direction, options=self.options if options is None else options)[0]
         return result_from_raw(self.cp, raw, self.pvec, method, self.objective, x0=x0)
 
 
@@ -273,8 +274,9 @@ class StartBlocks:
     """
 
     def __init__(self, cp, pvec, method: str, objective: int, points, epsilon=None, block: int = BLOCK,
-                 batch: bool = True):
+                 batch: bool = True, options: dict | None = None):
         self.cp, self.pvec, self.method, self.objective = cp, np.asarray(pvec, float), method, objective
+        self.options = options
         self.points = np.asarray(points, float)
         self.epsilon = None if epsilon is None else np.asarray(epsilon, float)
         self.block, self.batch = int(block), bool(batch)
@@ -305,7 +307,8 @@ class StartBlocks:
         cp, X0 = self.cp, self.points[lo:hi]
         eps = None if self.epsilon is None else self.epsilon[lo:hi]
         try:
-            raws = solve_starts(cp, X0, self.pvec, self.method, self.objective, epsilon_upper=eps, batch=self.batch)
+            raws = solve_starts(cp, X0, self.pvec, self.method, self.objective, epsilon_upper=eps, batch=self.batch,
+                                options=self.options)
         except Exception:  # noqa: BLE001 - one bad start must not end the block: solve them one by one
             return [self._alone(i) for i in range(lo, hi)]
         return results_from_raws(cp, raws, self.pvec, self.method, self.objective, X0)
@@ -314,7 +317,7 @@ class StartBlocks:
         eps = None if self.epsilon is None else self.epsilon[i:i + 1]
         try:
             raw = solve_starts(self.cp, self.points[i:i + 1], self.pvec, self.method, self.objective,
-                               epsilon_upper=eps, batch=False)[0]
+                               epsilon_upper=eps, batch=False, options=self.options)[0]
             return result_from_raw(self.cp, raw, self.pvec, self.method, self.objective, x0=self.points[i])
         except Exception as exc:  # noqa: BLE001 - a failing model evaluation must not end the study
             message = " ".join(f"{type(exc).__name__}: {exc}".split())[:500]

@@ -208,7 +208,7 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
                method: str = "auto", params: dict | None = None, objective=0, tol_x: float = 1e-3,
                tol_f: float = 1e-4, history: bool = True, progress: bool | None = None,
                workers: int | None = None, scheduler: str | None = None,
-               epsilon: dict | None = None, batch: bool = True) -> MultistartResult:
+               epsilon: dict | None = None, batch: bool = True, options: dict | None = None) -> MultistartResult:
     """Local solves from many start points; cluster the answers into distinct optima.
 
     Parameters
@@ -234,6 +234,11 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
         See :func:`optdesign.solve`. Starts are solved in fixed blocks of start indices, SQP's
         in one mapped solver call per block; ``auto`` sends only the starts whose SQP answer it
         does not trust on to IPOPT and SLSQP.
+    options : dict, optional
+        Solver options per local solver, ``{"sqp": {...}, "ipopt": {...}, "slsqp": {...}}``, used
+        wherever that solver runs (with ``auto``, in each of its steps), e.g.
+        ``{"sqp": {"convexify_strategy": "eigen-clip"}}``: an sqp solve of an indefinite problem (the
+        EGO infill criterion) can otherwise step uphill.
     tol_x, tol_f : float
         Two runs are the same optimum when their scaled x differ by at most ``tol_x`` (inf-norm)
         and their objectives by at most ``tol_f`` relative.
@@ -262,6 +267,10 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
         On Ctrl-C, after the finished starts are stored (a ``KeyboardInterrupt`` subclass).
     """
     check_method(method)
+    if options is not None and not (isinstance(options, dict) and set(options) <= {"sqp", "ipopt", "slsqp"}
+                                    and all(isinstance(v, dict) for v in options.values())):
+        raise InputError("options= are solver options per local solver, e.g. {'sqp': {'max_iter': 50}}; "
+                         f"the keys may be 'sqp', 'ipopt' and 'slsqp', got {options!r}")
     if isinstance(sampler, str) and sampler not in SAMPLERS:
         raise InputError(f"unknown sampler {sampler!r}; choose one of {', '.join(SAMPLERS)} or pass a list of points")
     cp = compile(problem)
@@ -272,15 +281,17 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
     n = len(points)
     sampler_name = sampler if isinstance(sampler, str) else "list"
     t0 = time.perf_counter()
-    options = {"starts": n, "sampler": sampler_name, "points": digest(points), "method": method,
-               "params": cp.params_dict(pvec), "objective": cp.objective_names[idx], "batch": bool(batch)}
+    study_options = {"starts": n, "sampler": sampler_name, "points": digest(points), "method": method,
+                     "params": cp.params_dict(pvec), "objective": cp.objective_names[idx], "batch": bool(batch),
+                     **({"options": options} if options else {})}
     if eps is not None:
-        options["epsilon"] = dict(zip([n for i, n in enumerate(cp.objective_names) if i != idx], eps))
-    with Run(cp, "multistart", seed=seed, options=options, store=store, resume=resume, executor=executor,
+        study_options["epsilon"] = dict(zip([n for i, n in enumerate(cp.objective_names) if i != idx], eps))
+    with Run(cp, "multistart", seed=seed, options=study_options, store=store, resume=resume, executor=executor,
              workers=workers, scheduler=scheduler, kind="start", total=n, progress=progress,
              require_seed=True) as run:
         values = run.map_units("start", StartBlocks(cp, pvec, method, idx, points,
-                                                 epsilon=None if eps is None else np.tile(eps, (n, 1)), batch=batch),
+                                                 epsilon=None if eps is None else np.tile(eps, (n, 1)), batch=batch,
+                                                 options=options),
                                list(range(n)),
                                save=lambda i, value: _start_record(cp, points[i], value), load=_start_from_record,
                                desc=f"multistart {cp.name}")
@@ -295,7 +306,8 @@ def multistart(problem, starts=100, sampler="lhs", seed=0, executor=None, store=
         if history and best.status != "error":
             # the best start again, alone, the same way, with its iteration history (kept when it is the same answer)
             again = SecondOpinion(cp, pvec, idx, history=True, epsilon_upper=eps)(points[best_index]) \
-                if best_index in opinions else LocalSolve(cp, pvec, method, idx, history=True)(points[best_index], eps)
+                if best_index in opinions else \
+                LocalSolve(cp, pvec, method, idx, history=True, options=options)(points[best_index], eps)
             if best_index in opinions:
                 again.status = best.status
                 again.message = best.message if again.success else again.message

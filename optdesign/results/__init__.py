@@ -9,6 +9,7 @@
 ``roots``          :class:`RootResult`
 ``sweep``          :class:`SweepResult`
 ``surrogate``      :class:`SurrogateResult`
+``ego``            :class:`EGOResult`
 ``cases``          :class:`CasesResult`
 =================  ======================================================================
 """
@@ -21,6 +22,7 @@ from .pareto import (ParetoFront, epsilon_additive_min, hypervolume_min, igd_plu
 from .roots import RootResult
 from .sweep import SweepResult
 from .surrogate import SurrogateResult
+from .ego import EGOResult
 from .cases import CasesResult
 
 __all__ = [
@@ -28,5 +30,5 @@ __all__ = [
     "Result", "result_from_raw", "failed_result", "MultistartResult", "Optimum", "GeneticResult", "GeneticStudy",
     "plot_generations", "ParetoFront", "hypervolume_min", "igd_plus_min", "epsilon_additive_min", "nondominated_mask",
     "unique_rows", "RootResult",
-    "SweepResult", "SurrogateResult", "CasesResult",
+    "SweepResult", "SurrogateResult", "CasesResult", "EGOResult",
 ]

@@ -49,3 +49,16 @@ def fresh(module: str, function: str, *args, timeout: float = 600.0) -> dict:
 def spread(values) -> list[float]:
     """[min, max] of a list of figures."""
     return [min(values), max(values)]
+
+
+def replace_readme_block(readme, start: str, end: str, content: str, heading: str) -> None:
+    """Put ``content`` between the README's ``start`` and ``end`` markers (a new section ``heading``
+    at the end of the file when the markers are missing)."""
+    readme = Path(readme)
+    text = readme.read_text()
+    block = f"{start}\n{content}\n{end}"
+    if start in text and end in text:
+        text = text[: text.index(start)] + block + text[text.index(end) + len(end):]
+    else:
+        text = text.rstrip() + f"\n\n## {heading}\n\n" + block + "\n"
+    readme.write_text(text)

@@ -29,6 +29,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
+from benchmarks.common import replace_readme_block  # noqa: E402
+
 START, END = "<!-- performance:start -->", "<!-- performance:end -->"
 
 
@@ -127,13 +129,7 @@ def table(report: dict) -> str:
 
 
 def update_readme(readme: Path, report: dict) -> None:
-    text = readme.read_text()
-    block = f"{START}\n{table(report)}\n{END}"
-    if START in text and END in text:
-        text = text[: text.index(START)] + block + text[text.index(END) + len(END):]
-    else:
-        text = text.rstrip() + "\n\n## Performance\n\n" + block + "\n"
-    readme.write_text(text)
+    replace_readme_block(readme, START, END, table(report), "Performance")
 
 
 def main(argv=None) -> int:

@@ -520,19 +520,10 @@ class KrigingModel:
     # -- plots ---------------------------------------------------------------------------------
     def plot_predicted(self, path=None, actual: str = "actual", predicted: str = "leave-one-out predicted"):
         """Leave-one-out prediction versus actual response (parity plot), with +-2 LOO std bars."""
-        from .plotting import new_figure, save_figure
-        fig, ax = new_figure(size=(4.6, 4.2))
-        ax.errorbar(self.y, self.loo_prediction, yerr=2 * self.loo_std, fmt="o", color="C0", ms=4,
-                    ecolor="0.6", elinewidth=1, capsize=0)
-        lo = float(min(self.y.min(), self.loo_prediction.min()))
-        hi = float(max(self.y.max(), self.loo_prediction.max()))
-        ax.plot([lo, hi], [lo, hi], "k--", lw=1)
-        ax.set_xlabel(f"{actual} {self.response}")
-        ax.set_ylabel(f"{predicted} {self.response}")
-        ax.set_title(f"{self.response} ({self.n} runs, {self.kernel}): Q² {self.q2:.4f}, "
-                     f"RMSE LOO {self.rmse_loo:.3g}", fontsize=9)
-        ax.grid(True, alpha=0.3)
-        return save_figure(fig, path) if path is not None else fig
+        from .plotting import parity_plot
+        return parity_plot(self.y, self.loo_prediction, f"{actual} {self.response}", f"{predicted} {self.response}",
+                           f"{self.response} ({self.n} runs, {self.kernel}): Q² {self.q2:.4f}, "
+                           f"RMSE LOO {self.rmse_loo:.3g}", path, yerr=2 * self.loo_std)
 
     def plot_residuals(self, path=None):
         """Standardised leave-one-out residuals versus the leave-one-out prediction, with +-2 and +-3."""

@@ -4,6 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -24,6 +25,23 @@ def save_figure(fig, path) -> Path | None:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def parity_plot(actual, predicted, xlabel: str, ylabel: str, title: str, path=None, yerr=None):
+    """Predicted against actual values with the 1:1 line (``yerr``: error bars on the predictions)."""
+    actual, predicted = np.asarray(actual, float), np.asarray(predicted, float)
+    fig, ax = new_figure(size=(4.6, 4.2))
+    if yerr is None:
+        ax.plot(actual, predicted, "o", color="C0", ms=4)
+    else:
+        ax.errorbar(actual, predicted, yerr=yerr, fmt="o", color="C0", ms=4, ecolor="0.6", elinewidth=1, capsize=0)
+    lo, hi = float(min(actual.min(), predicted.min())), float(max(actual.max(), predicted.max()))
+    ax.plot([lo, hi], [lo, hi], "k--", lw=1)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, alpha=0.3)
+    return save_figure(fig, path) if path is not None else fig
 
 
 def plot_history(history, path=None, title=None, objective_label="objective"):

@@ -409,17 +409,10 @@ class ResponseSurface:
 
         ``actual`` / ``predicted`` name the two sides on the axes (e.g. "simulator", "surrogate").
         """
-        from .plotting import new_figure, save_figure
-        fig, ax = new_figure(size=(4.6, 4.2))
-        ax.plot(self.y, self.fitted, "o", color="C0", ms=4)
-        lo, hi = float(min(self.y.min(), self.fitted.min())), float(max(self.y.max(), self.fitted.max()))
-        ax.plot([lo, hi], [lo, hi], "k--", lw=1)
-        ax.set_xlabel(f"{actual} {self.response}")
-        ax.set_ylabel(f"{predicted} {self.response}")
-        ax.set_title(f"{self.response} ({self.n} runs): R² {self.r2:.4f}, adj. {self.r2_adj:.4f}, "
-                     f"pred. {self.r2_pred:.4f}", fontsize=9)
-        ax.grid(True, alpha=0.3)
-        return save_figure(fig, path) if path is not None else fig
+        from .plotting import parity_plot
+        return parity_plot(self.y, self.fitted, f"{actual} {self.response}", f"{predicted} {self.response}",
+                           f"{self.response} ({self.n} runs): R² {self.r2:.4f}, adj. {self.r2_adj:.4f}, "
+                           f"pred. {self.r2_pred:.4f}", path)
 
     def plot_residuals(self, path=None):
         """Residuals versus fitted values."""

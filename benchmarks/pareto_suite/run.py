@@ -48,6 +48,7 @@ if __package__ in (None, ""):
 import optdesign as od  # noqa: E402
 from optdesign.results import hypervolume_min, igd_plus_min  # noqa: E402
 
+from ..common import replace_readme_block  # noqa: E402
 from .problems import SUITE  # noqa: E402
 
 METHODS = ("nsga2", "nsga3", "epsilon", "nbi", "hybrid")
@@ -183,13 +184,7 @@ def table(report: dict) -> str:
 
 
 def update_readme(readme: Path, report: dict) -> None:
-    text = readme.read_text()
-    block = f"{START}\n{table(report)}\n{END}"
-    if START in text and END in text:
-        text = text[: text.index(START)] + block + text[text.index(END) + len(END):]
-    else:
-        text = text.rstrip() + "\n\n## Pareto suite\n\n" + block + "\n"
-    readme.write_text(text)
+    replace_readme_block(readme, START, END, table(report), "Pareto suite")
 
 
 def main(argv=None) -> int:

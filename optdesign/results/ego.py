@@ -1,7 +1,6 @@
 """The outcome of efficient global optimisation (:func:`optdesign.ego`)."""
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -10,6 +9,7 @@ from typing import Any
 from ..history import History
 from .base import HasBest, jsonable, write_rows
 from .result import Result
+from .surrogate import evaluations_csv
 
 
 @dataclass
@@ -100,16 +100,7 @@ class EGOResult(HasBest):
         })
 
     def evaluations_csv(self, path) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        names, resp = self.spec.names, self.spec.responses
-        with path.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["index", "round", *names, *resp, "ok", "message", "wall_time"])
-            for e in self.evaluations:
-                w.writerow([e.index, e.round, *[e.x[n] for n in names], *[e.responses.get(r, "") for r in resp],
-                            e.ok, e.message, f"{e.wall_time:.4g}"])
-        return path
+        return evaluations_csv(path, self.spec, self.evaluations)
 
     def rounds_csv(self, path) -> Path:
         rows = []

@@ -75,18 +75,7 @@ class SurrogateResult(HasBest):
         })
 
     def evaluations_csv(self, path) -> Path:
-        import csv
-
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        names, resp = self.spec.names, self.spec.responses
-        with path.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["index", "round", *names, *resp, "ok", "message", "wall_time"])
-            for e in self.evaluations:
-                w.writerow([e.index, e.round, *[e.x[n] for n in names],
-                            *[e.responses.get(r, "") for r in resp], e.ok, e.message, f"{e.wall_time:.4g}"])
-        return path
+        return evaluations_csv(path, self.spec, self.evaluations)
 
     def rounds_csv(self, path) -> Path:
         rows = []
@@ -135,3 +124,19 @@ class SurrogateResult(HasBest):
 
 def _stem(name: str) -> str:
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
+
+
+def evaluations_csv(path, spec, evaluations) -> Path:
+    """Every simulator evaluation (index, round, variables, responses, ok, message, wall time) as CSV."""
+    import csv
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    names, resp = spec.names, spec.responses
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["index", "round", *names, *resp, "ok", "message", "wall_time"])
+        for e in evaluations:
+            w.writerow([e.index, e.round, *[e.x[n] for n in names],
+                        *[e.responses.get(r, "") for r in resp], e.ok, e.message, f"{e.wall_time:.4g}"])
+    return path

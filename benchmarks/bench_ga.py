@@ -216,7 +216,9 @@ def run(quick: bool = False) -> list[dict]:
                       f"NumPy per population. Best D: {r.ga_best.f:.4f} vs {best:.4f}; evaluations "
                       f"{r.evaluations} vs {evaluations} (every member evaluated counts one). Warm: median of "
                       f"{repeats} alternated runs; cold: fresh processes after imports (optdesign's build and compile "
-                      "included)"),
+                      "included)" + ("; --quick: one pair of runs instead of three, so the warm ratio carries one "
+                                     "sample's noise (it has differed from the full run's median by up to half)"
+                                     if quick else "")),
         })
     return out
 

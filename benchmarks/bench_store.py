@@ -108,7 +108,9 @@ def run(quick: bool = False) -> dict:
                   f"{1e3 * t_plain:.3f} ms without a store; against a 0.1 ms start: {marginal / FAST_START_S:.2f} in "
                   f"a long study, {per_start / FAST_START_S:.2f} at {n} starts. "
                   f"End to end (store vs none, alternated {repeats} times, median of the pairs): {end_to_end:+.3f} "
-                  f"(spread {ratios[0]:+.3f} to {ratios[-1]:+.3f}: the shared machine's noise)"),
+                  f"(spread {ratios[0]:+.3f} to {ratios[-1]:+.3f}: the shared machine's noise)"
+                  + ("; --quick: 2000 starts instead of 5000, so the study's fixed cost weighs 2.5 times as much per "
+                     "start and the ratio is higher than the full run's" if quick else "")),
     }
 
 

@@ -3,9 +3,9 @@
 Python blocks are executed one by one, each in a fresh namespace and a scratch working directory
 (a reader pastes one block at a time). Shell blocks whose commands are ``optdesign`` calls run
 through the command line. Two kinds of block are left to others, and named here so that a new
-block is never skipped silently: the Quick-start ``pip install`` lines (the continuous-integration
-script runs them on a clean clone) and the Dask walkthrough (it needs a scheduler and workers on
-other machines).
+block is never skipped silently: the Quick-start ``pip install`` lines (they install on a fresh
+machine: ``.ci/run`` runs the test command on a clean clone) and the Dask walkthrough (it needs a
+scheduler and workers on other machines).
 """
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ def left_to_others(source: str) -> str | None:
     """Why a shell block is not run here, or None when it is."""
     commands = [line for line in source.splitlines() if line.strip() and not line.lstrip().startswith("#")]
     if commands and all(line.lstrip().startswith("pip install") for line in commands):
-        return "installation: run on a clean clone by .ci/run"
+        return "installation on a fresh machine (.ci/run runs the test command)"
     if any("dask scheduler" in line for line in commands):
         return "a Dask cluster on several machines"
     return None

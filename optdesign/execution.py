@@ -34,8 +34,8 @@ shared between threads. ``fn`` itself travels with each chunk as bytes named by 
 each worker thread unpickles one function once (Dask broadcasts it); units travel in chunks, so
 the per-unit overhead stays small next to millisecond solves.
 
-Units are deterministic: randomness inside a unit comes from :func:`unit_rng` (the study seed
-and the unit index), never from where or in which order a unit ran.
+Units are deterministic: randomness inside a unit comes from :func:`optdesign.sampling.unit_rng`
+(the study seed and the unit index), never from where or in which order a unit ran.
 
 Running on a Dask cluster
 -------------------------
@@ -76,10 +76,6 @@ from .errors import InputError
 
 EXECUTORS = ("serial", "process", "dask")
 MAX_CHUNK = 50  # units per task: ~50-250 ms of 1-5 ms solves, small next to the ~1 ms task cost
-
-
-# per-unit randomness lives with the samplers (optdesign.sampling); kept here by name for callers
-from .sampling import unit_rng, unit_seed  # noqa: E402,F401
 
 
 # -- portable problems -----------------------------------------------------------------------

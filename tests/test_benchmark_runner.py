@@ -1,10 +1,5 @@
 """The benchmark runner's bookkeeping (not the timings: those are measured in benchmarks/)."""
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from benchmarks import run as runner  # noqa: E402
+from benchmarks import run as runner
 
 
 def entry(ratio, date, load):

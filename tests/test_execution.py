@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import optdesign as od
-from optdesign import execution, registry
+from optdesign import execution, registry, sampling
 from optdesign.drivers.local import StartBlocks
 from optdesign.drivers.multistart import start_points
 
@@ -179,11 +179,11 @@ def test_sqp_answers_do_not_depend_on_solve_order():
 
 
 def test_unit_seed_validation():
-    assert execution.unit_seed(1, 2).entropy == [1, 2]
+    assert sampling.unit_seed(1, 2).entropy == [1, 2]
     with pytest.raises(od.InputError, match="non-negative integer"):
-        execution.unit_seed(None, 0)
+        sampling.unit_seed(None, 0)
     with pytest.raises(od.InputError):
-        execution.unit_seed(1, -1)
+        sampling.unit_seed(1, -1)
 
 
 def test_pickled_payload_is_plain_pickle():

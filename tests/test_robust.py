@@ -6,9 +6,7 @@ truss written with ``fmax``. Then one test per status rule, the feasibility tole
 smooth forms of max/min/abs and quiet failures.
 """
 import math
-import sys
 import warnings
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -17,7 +15,6 @@ import pytest
 import optdesign as od
 from optdesign import certificate
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root holds benchmarks/
 from benchmarks.robustness import CASES  # noqa: E402
 from benchmarks.robustness.cases import objective_solved  # noqa: E402
 

@@ -12,15 +12,12 @@ from the suite's 20 start points, and no feasible answer may beat ``f*`` by more
 """
 import dataclasses
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import optdesign as od
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root holds benchmarks/
 from benchmarks.robustness import CASES, Evaluator, transcription_check
 from benchmarks.robustness.cases import declared_m, objective_solved
 from benchmarks.robustness.run import start_points

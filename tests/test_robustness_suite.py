@@ -8,14 +8,11 @@ exists, e.g. ``assert solved_fraction("auto", starts=20) >= 0.98``.
 """
 import math
 import os
-import sys
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root holds benchmarks/
 from benchmarks.robustness import CASES
 from benchmarks.robustness.cases import FEAS_ATOL, FEAS_RTOL, F_ATOL, F_RTOL
 from benchmarks.robustness.run import (
@@ -144,3 +141,21 @@ def test_auto_solves_what_any_other_method_solves_on_the_subset(entries):
     assert checked >= 14
     claimed = [e for e in entries if e["method"] == "auto" and e["claimed"] and not e["feasible"]]
     assert not claimed, claimed  # auto never calls an infeasible answer a success
+
+
+def test_auto_verdict_is_computed_from_the_entries():
+    """The README's verdict on auto: its share against the bar, the gaps, and a problem another method solves."""
+    from benchmarks.robustness.run import auto_verdict
+
+    f13 = CASES["hs013"].fstar
+
+    def entry(problem, method, solved, f=1.0, outcome="solved"):
+        return {"problem": problem, "method": method, "starts": 1, "solved": solved, "f": f, "outcome": outcome}
+    entries = [entry("hs001", "auto", True), entry("hs013", "auto", False, f13 * (1 - 1e-5), "below-f*"),
+               entry("hs013", "sqp", True, f13)]
+    text = "\n".join(auto_verdict(entries))
+    assert "50.0% of the HS problems solved, bar 95%: not met" in text
+    assert "hs013 (below-f*, f -1.0e-05 relative to f*; solved by sqp)" in text
+    assert "another method solves from the same starts: no (hs013)" in text
+    entries[1]["solved"] = True
+    assert "bar 95%: met" in "\n".join(auto_verdict(entries)) and "yes." in "\n".join(auto_verdict(entries))

@@ -146,7 +146,7 @@ def test_unit_rng_depends_on_seed_and_index_only(tmp_path, problem):
         again = {i: b.rng(i).random(3) for i in (0, 2, 5)}
     assert np.array_equal(draws[0], again[5]) and np.array_equal(draws[1], again[0])
     assert not np.array_equal(again[0], again[2])
-    assert np.array_equal(od.execution.unit_rng(3, 5).random(3), draws[0])
+    assert np.array_equal(od.sampling.unit_rng(3, 5).random(3), draws[0])
 
 
 def test_show_and_export(tmp_path, problem):

@@ -404,16 +404,48 @@ def summary_markdown(entries: list[dict]) -> str:
 README_START, README_END = "<!-- robustness:start -->", "<!-- robustness:end -->"
 
 
-def readme_block(entries: list[dict], seconds: float) -> str:
-    """The README's robustness table and, per multistart mode, what ``auto`` leaves unsolved and how."""
-    lines = [summary_markdown(entries), ""]
+#: the robustness issue's bars for ``auto`` on the HS problems: standard start, and multistart
+AUTO_BARS = {1: 0.95, STARTS: 0.98}
+
+
+def auto_verdict(entries: list[dict]) -> list[str]:
+    """Per multistart mode: ``auto``'s solved share of the HS problems against its bar, what it leaves
+    unsolved (outcome, its objective's relative gap to f*, the methods that solve it), and whether it
+    solves every problem another method solves from the same starts."""
+    lines = []
     for starts in sorted({e["starts"] for e in entries}):
-        missed = [e for e in entries if e["method"] == "auto" and e["starts"] == starts and not e["solved"]]
-        if missed:
-            mode = "from the standard start" if starts == 1 else f"with multistart({starts})"
-            lines.append(f"`auto` {mode} leaves unsolved: "
-                         + ", ".join(f"{e['problem']} ({e['outcome']})" for e in missed) + ".")
-    lines.append("")
+        mode = "from the standard start" if starts == 1 else f"with multistart({starts})"
+        at = [e for e in entries if e["starts"] == starts]
+        hs = [e for e in at if e["method"] == "auto" and e["problem"].startswith("hs")]
+        if hs and starts in AUTO_BARS:
+            share = sum(e["solved"] for e in hs) / len(hs)
+            bar = AUTO_BARS[starts]
+            lines.append(f"`auto` {mode}: {share:.1%} of the HS problems solved, bar {bar:.0%}: "
+                         f"{'met' if share >= bar else 'not met'}.")
+        solvers = {}
+        for e in at:
+            if e["solved"] and e["method"] != "auto":
+                solvers.setdefault(e["problem"], []).append(e["method"])
+        missed = [e for e in at if e["method"] == "auto" and not e["solved"]]
+        parts = []
+        for e in missed:
+            fstar = CASES[e["problem"]].fstar
+            gap = "" if not (math.isfinite(e["f"] or math.nan) and fstar) else \
+                f", f {(e['f'] - fstar) / abs(fstar):+.1e} relative to f*"
+            others = solvers.get(e["problem"])
+            parts.append(f"{e['problem']} ({e['outcome']}{gap}; "
+                         + (f"solved by {', '.join(others)}" if others else "no method solves it") + ")")
+        if parts:
+            lines.append(f"`auto` {mode} leaves unsolved: " + "; ".join(parts) + ".")
+        orphan = sorted({e["problem"] for e in missed} & set(solvers))
+        lines.append(f"`auto` {mode} solves every problem another method solves from the same starts: "
+                     + ("yes." if not orphan else f"no ({', '.join(orphan)})."))
+    return lines
+
+
+def readme_block(entries: list[dict], seconds: float) -> str:
+    """The README's robustness table and ``auto``'s verdict per multistart mode."""
+    lines = [summary_markdown(entries), ""] + auto_verdict(entries) + [""]
     lines.append(f"`python -m benchmarks.robustness.run --workers 2 --json benchmarks/robustness/latest.json "
                  f"--csv benchmarks/robustness/latest.csv --readme README.md` regenerates this ({len(entries)} "
                  f"entries, {seconds / 60:.0f} min on 2 cores).")

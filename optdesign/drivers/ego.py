@@ -59,7 +59,7 @@ __all__ = ["ego", "EGOResult"]
 
 BATCH = ("believer", "liar")
 SCREEN = 50  # criterion evaluations per SQP start in the screen that picks the starts
-SAME_POINT = 1e-9
+SAME_POINT = 1e-9  # scaled inf-norm distance under which a proposal repeats a run
 # TREGO (Diouane, Picheny, Le Riche & Scotto Di Perrotolo 2023, J. Global Optim. 86:1): trust-region
 # half-width sigma as a fraction of each variable's range, its bounds, shrink and expansion factors
 SIGMA0, SIGMA_MIN, SIGMA_MAX, SHRINK, EXPAND = 0.1, 1e-3, 0.5, 0.9, 1 / 0.9

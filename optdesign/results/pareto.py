@@ -69,10 +69,9 @@ def hypervolume_min(Fm, ref) -> float:
     return float(moocore.hypervolume(P, ref=ref)) if len(P) else 0.0
 
 
-def igd_plus_min(Fm, reference_front) -> float:
-    """IGD+ of ``Fm`` against ``reference_front`` (both minimised; Ishibuchi et al. 2015): the mean
-    over the reference points of the distance to the nearest point of ``Fm``, counting only the
-    objectives in which that point is worse. Zero for a front that weakly dominates the reference."""
+def _against_reference(indicator: str, Fm, reference_front) -> float:
+    """moocore's ``indicator`` of the finite rows of ``Fm`` against ``reference_front`` (both minimised);
+    inf when ``Fm`` has no finite row."""
     import moocore
 
     Fm, ok = _finite_rows(Fm)
@@ -81,21 +80,20 @@ def igd_plus_min(Fm, reference_front) -> float:
         return float("inf")
     if R.shape[1] != Fm.shape[1]:
         raise InputError(f"the reference front has {R.shape[1]} objectives, the front has {Fm.shape[1]}")
-    return float(moocore.igd_plus(Fm[ok], ref=R))
+    return float(getattr(moocore, indicator)(Fm[ok], ref=R))
+
+
+def igd_plus_min(Fm, reference_front) -> float:
+    """IGD+ of ``Fm`` against ``reference_front`` (both minimised; Ishibuchi et al. 2015): the mean
+    over the reference points of the distance to the nearest point of ``Fm``, counting only the
+    objectives in which that point is worse. Zero for a front that weakly dominates the reference."""
+    return _against_reference("igd_plus", Fm, reference_front)
 
 
 def epsilon_additive_min(Fm, reference_front) -> float:
     """Additive epsilon indicator (Zitzler et al. 2003): the smallest amount by which ``Fm`` must be
     shifted so that it weakly dominates every point of ``reference_front`` (both minimised)."""
-    import moocore
-
-    Fm, ok = _finite_rows(Fm)
-    R = np.atleast_2d(np.asarray(reference_front, float))
-    if not ok.any():
-        return float("inf")
-    if R.shape[1] != Fm.shape[1]:
-        raise InputError(f"the reference front has {R.shape[1]} objectives, the front has {Fm.shape[1]}")
-    return float(moocore.epsilon_additive(Fm[ok], ref=R))
+    return _against_reference("epsilon_additive", Fm, reference_front)
 
 
 # -- the front -------------------------------------------------------------------------------
